@@ -1,0 +1,22 @@
+# python -m data_gen.generate data_gen=paper split=train num_pairs=N seed=S workers=K out=DIR
+defaults:
+  - data_gen: paper
+  - textures: embedded
+  - _self_
+
+split: train          # train | val | test: picks the preset's split size and an independent random stream
+num_pairs: null       # null: the preset's size for this split
+seed: 0
+workers: null         # worker processes; null: every core of this machine
+chunk_size: 32        # pairs per storage chunk and per work unit (part of the data set's identity)
+out: outputs/data/${data_gen.name}/${split}
+overwrite: false      # replace an existing data set made with another config
+renderer: cv2         # cv2 (warpPerspective) | torch (batched grid_sample)
+device: cpu           # renderer=torch only: cpu | cuda
+progress: true
+
+hydra:
+  run:
+    dir: outputs/hydra/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,94 @@
+"""Generate a data set: ``python -m data_gen.generate data_gen=paper split=train num_pairs=N seed=S workers=K
+out=DIR`` (``textures=folder textures.root=PATH`` for real images).
+
+A killed run, started again with the same command, resumes and finishes with every sample exactly once.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import time
+from collections import Counter
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from . import store
+from .config import identity, intrinsics_of, validate
+from .pairs import PairGenerator, generate_in_worker, init_worker
+from .textures import build_texture_source
+
+log = logging.getLogger(__name__)
+
+
+def generate(cfg: DictConfig) -> dict:
+    """Validate ``cfg``, then generate (or finish) the data set at ``cfg.out``; returns the run's summary."""
+    num_pairs = validate(cfg)
+    intrinsics = intrinsics_of(cfg.data_gen)
+    build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
+    config, config_hash = identity(cfg, num_pairs)
+    chunk_size = int(cfg.chunk_size)
+    group = store.create_or_resume(
+        cfg.out, config, config_hash, num_pairs, chunk_size, (intrinsics.height, intrinsics.width),
+        {k: getattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")}, bool(cfg.overwrite),
+    )
+    chunks = store.pending_chunks(group)
+    work = [range(c * chunk_size, min((c + 1) * chunk_size, num_pairs)) for c in chunks]
+    todo = sum(len(w) for w in work)
+    workers = min(int(cfg.workers or os.cpu_count() or 1), max(1, len(work)))
+
+    rejected, horizon, skipped = 0, 0, Counter()
+    start_time = time.perf_counter()
+    bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)
+    if workers == 1:
+        init_worker(cfg)
+        results = map(generate_in_worker, work)
+        pool = None
+    else:
+        pool = mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg,))
+        results = pool.imap_unordered(generate_in_worker, work)
+    try:
+        for result in results:
+            store.write_chunk(group, result.records[0].index, result.records)
+            rejected += result.rejected_texture_poor
+            horizon += result.rejected_horizon
+            skipped.update(result.skipped_files)
+            bar.update(len(result.records))
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+    elapsed = time.perf_counter() - start_time
+
+    summary = {
+        "out": str(cfg.out),
+        "num_pairs": num_pairs,
+        "generated_now": todo,
+        "already_done": num_pairs - todo,
+        "seconds": round(elapsed, 2),
+        "pairs_per_s": round(todo / elapsed, 2) if todo and elapsed > 0 else None,
+        "workers": workers,
+        "rejected_texture_poor": rejected,
+        "rejected_horizon": horizon,
+        "skipped_texture_files": dict(skipped),
+    }
+    group.attrs["summary"] = summary
+    print(
+        f"data_gen: {num_pairs} pairs in {summary['out']} ({todo} generated now, {num_pairs - todo} already done) "
+        f"in {elapsed:.1f} s ({summary['pairs_per_s']} pairs/s, {workers} workers); rejected texture-poor: "
+        f"{rejected}; horizon in view: {horizon}; skipped texture files: {dict(skipped) or 0}"
+    )
+    return summary
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="generate")
+def main(cfg: DictConfig) -> None:
+    log.debug(OmegaConf.to_yaml(cfg))
+    generate(cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,175 @@
+"""Generating image pairs: motion -> poses -> texture placement -> blurry renders -> texture check.
+
+Sample ``i`` of a data set depends only on its seed key ``[seed, split stream, i, attempt]``; the first attempt
+that passes the checks is kept. Work is done a storage chunk at a time (chunk composition is fixed by the
+index, never by the number of workers), so the same command writes the same bytes with any ``workers``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import torch
+
+from . import kinematics, render
+from .config import SPLIT_STREAM, intrinsics_of
+from .textures import UnreadableTexture, build_texture_source
+
+
+@dataclass
+class PairRecord:
+    """One generated pair and its labels (what the native format stores per sample)."""
+
+    index: int
+    img1: np.ndarray          # (H, W) uint8
+    img2: np.ndarray          # (H, W) uint8
+    poses: np.ndarray         # (4, 6): image 1 start, image 1 end, image 2 start, image 2 end
+    velocity_heading: np.ndarray  # (3,) distance-scaled, 1/s
+    body_rates: np.ndarray    # (3,) rad/s
+    exposure_s: float
+    renders: np.ndarray       # (2,) renders integrated per image
+    mean_gradient: np.ndarray  # (2,) grey levels / px
+    texture: str
+    seed_key: np.ndarray      # (4,) [seed, split stream, index, attempt]
+
+
+@dataclass
+class ChunkResult:
+    records: list[PairRecord]
+    rejected_texture_poor: int = 0
+    rejected_horizon: int = 0
+    skipped_files: Counter = field(default_factory=Counter)
+
+
+def mean_gradient(image: np.ndarray) -> float:
+    """Mean Sobel gradient magnitude in grey levels per pixel."""
+    img = image.astype(np.float32)
+    gx = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+    gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    return float(np.sqrt(gx * gx + gy * gy).mean())
+
+
+def render_step_subset(num_steps: int, max_disp_px: float, spacing_px: float) -> np.ndarray:
+    """Adaptive blur: evenly spread integration steps so that consecutive renders are <= ``spacing_px`` apart."""
+    count = int(np.clip(np.ceil(max_disp_px / spacing_px) + 1, min(2, num_steps), num_steps))
+    return np.unique(np.rint(np.linspace(0, num_steps - 1, count)).astype(int))
+
+
+class PairGenerator:
+    """Everything a worker needs to turn sample indices into :class:`PairRecord` s."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.preset = cfg.data_gen
+        self.intrinsics = intrinsics_of(self.preset)
+        self.K = self.intrinsics.matrix().numpy()
+        self.height, self.width = self.intrinsics.height, self.intrinsics.width
+        self.stream = SPLIT_STREAM[cfg.split]
+        self.textures = build_texture_source(cfg.textures, int(cfg.seed))
+
+    def seed_key(self, index: int, attempt: int) -> np.ndarray:
+        return np.array([int(self.cfg.seed), self.stream, index, attempt], dtype=np.int64)
+
+    def generate(self, indices) -> ChunkResult:
+        result = ChunkResult(records=[])
+        pending = [(int(i), 0) for i in indices]
+        max_attempts = int(self.preset.rejection.max_attempts)
+        while pending:
+            retry = []
+            for (index, attempt), outcome in zip(pending, self._attempt(pending, result)):
+                if outcome is not None:
+                    result.records.append(outcome)
+                elif attempt + 1 >= max_attempts:
+                    raise RuntimeError(
+                        f"sample {index}: no usable pair after {max_attempts} attempts; lower "
+                        f"data_gen.rejection.min_mean_gradient or check the textures (skipped so far: "
+                        f"{dict(result.skipped_files)})"
+                    )
+                else:
+                    retry.append((index, attempt + 1))
+            pending = retry
+        result.records.sort(key=lambda r: r.index)
+        return result
+
+    def _attempt(self, pending, result: ChunkResult):
+        preset = self.preset
+        dt = float(preset.timing.dt)
+        rngs = [np.random.default_rng(self.seed_key(i, a)) for i, a in pending]
+        motions = [kinematics.sample_motion(rng, preset) for rng in rngs]
+        n_int = kinematics.interval_steps(float(preset.timing.fps), dt)
+        n_exp = [kinematics.exposure_steps(m.exposure_s, dt) for m in motions]
+        trajectories = kinematics.integrate(motions, dt, n_int + max(n_exp))
+        for (index, attempt), rng, motion, n, poses in zip(pending, rngs, motions, n_exp, trajectories):
+            try:
+                yield self._render_pair(index, attempt, rng, motion, n, n_int, poses, result)
+            except UnreadableTexture as err:
+                result.skipped_files[err.reason] += 1
+                yield None
+            except render.HorizonInView:
+                result.rejected_horizon += 1
+                yield None
+
+    def _render_pair(self, index, attempt, rng, motion, n_exp, n_int, poses, result):
+        preset = self.preset
+        steps1, steps2 = kinematics.render_steps(n_exp, n_int)
+        placement = preset.placement
+        box = render.footprint(
+            np.concatenate([poses[steps1], poses[steps2]]), self.K, self.height, self.width,
+            float(placement.max_ray_angle_deg),
+        )
+        low, high = placement.texture_px_per_image_px
+        density = float(rng.uniform(low, high)) * self.intrinsics.fx
+        density = render.fit_density(box, density, int(placement.max_texture_px))
+        texture = self.textures.draw(rng, index, attempt, render.required_texture_size(box, density))
+        min_density = float(placement.min_texture_px_per_image_px) * self.intrinsics.fx
+        image, texture_H_plane = render.place_texture(rng, texture.image, box, density, min_density)
+
+        images, counts = [], []
+        for steps in (steps1, steps2):
+            tex_H_img = render.texture_H_image(poses[steps], self.K, texture_H_plane)
+            if preset.blur.adaptive and len(steps) > 2:
+                disp = render.max_displacement_px(tex_H_img[0], tex_H_img[-1], self.height, self.width)
+                keep = render_step_subset(len(steps), disp, float(preset.blur.max_render_spacing_px))
+                tex_H_img = tex_H_img[keep]
+            if self.cfg.renderer == "torch":
+                blurry = render.render_torch(image, tex_H_img, self.height, self.width, str(self.cfg.device))
+            else:
+                blurry = render.render_cv2(image, tex_H_img, self.height, self.width)
+            images.append(render.to_uint8(blurry))
+            counts.append(len(tex_H_img))
+
+        gradients = np.array([mean_gradient(img) for img in images])
+        if gradients.min() < float(preset.rejection.min_mean_gradient):
+            result.rejected_texture_poor += 1
+            return None
+        return PairRecord(
+            index=index,
+            img1=images[0],
+            img2=images[1],
+            poses=np.stack([poses[steps1[0]], poses[steps1[-1]], poses[steps2[0]], poses[steps2[-1]]]),
+            velocity_heading=motion.velocity_heading,
+            body_rates=motion.body_rates,
+            exposure_s=motion.exposure_s,
+            renders=np.array(counts),
+            mean_gradient=gradients,
+            texture=texture.name,
+            seed_key=self.seed_key(index, attempt),
+        )
+
+
+_WORKER: PairGenerator | None = None
+
+
+def init_worker(cfg) -> None:
+    """Process-pool initializer: one thread per worker, one generator per process."""
+    global _WORKER
+    cv2.setNumThreads(1)
+    torch.set_num_threads(1)
+    _WORKER = PairGenerator(cfg)
+
+
+def generate_in_worker(indices) -> ChunkResult:
+    return _WORKER.generate(indices)

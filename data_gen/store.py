@@ -1,0 +1,138 @@
+"""The native on-disk format: one zarr v3 group per data set, chunked and compressed.
+
+Arrays (``N`` pairs, chunked along the first axis by ``chunk_size``)::
+
+    img1, img2        (N, H, W)  uint8   blurry grey images
+    poses             (N, 4, 6)  float64 image 1 start / end, image 2 start / end: [roll, pitch, yaw, x, y, z]
+    velocity_heading  (N, 3)     float64 distance-scaled velocity in the heading frame, 1/s
+    body_rates        (N, 3)     float64 rad/s
+    exposure_s        (N,)       float64
+    renders           (N, 2)     int32   renders integrated per image
+    mean_gradient     (N, 2)     float32 texture measure of both images
+    seed_key          (N, 4)     int64   [seed, split stream, index, attempt]: reproduces the sample
+    texture           (N,)       str     texture source of each plane
+    done              (N,)       bool    written last, per chunk: a chunk is complete when its flags are set
+
+Attributes: ``format``, ``format_version``, ``package_version``, ``config`` (the resolved generation config),
+``config_hash``, ``num_pairs``, ``chunk_size``, ``image_size`` ``[H, W]``, ``intrinsics`` and, once complete,
+``summary``. Many DataLoader workers can read it at once; any zarr store (local, shared, object) works.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import zarr
+from zarr.codecs import BloscCodec
+
+from posenet_lab import __version__
+
+FORMAT = "posenet_lab.native"
+FORMAT_VERSION = 1
+
+_ARRAYS = {
+    "poses": ((4, 6), "float64"),
+    "velocity_heading": ((3,), "float64"),
+    "body_rates": ((3,), "float64"),
+    "exposure_s": ((), "float64"),
+    "renders": ((2,), "int32"),
+    "mean_gradient": ((2,), "float32"),
+    "seed_key": ((4,), "int64"),
+}
+
+
+class DatasetError(ValueError):
+    """A data set folder that is missing, of another format, or made with another config."""
+
+
+def is_native(root: str | Path) -> bool:
+    try:
+        return zarr.open_group(str(root), mode="r").attrs.get("format") == FORMAT
+    except (FileNotFoundError, zarr.errors.GroupNotFoundError, ValueError, KeyError):
+        return False
+
+
+def open_native(root: str | Path) -> zarr.Group:
+    """Open a native data set for reading; a clear error when ``root`` is not one."""
+    if not Path(root).exists():
+        raise DatasetError(f"data set {str(root)!r} does not exist")
+    if not is_native(root):
+        raise DatasetError(f"{str(root)!r} is not a {FORMAT} data set (no zarr group with format={FORMAT!r})")
+    return zarr.open_group(str(root), mode="r")
+
+
+def create_or_resume(
+    root: str | Path, config: dict, config_hash: str, num_pairs: int, chunk_size: int,
+    image_hw: tuple[int, int], intrinsics: dict, overwrite: bool,
+) -> zarr.Group:
+    """Open ``root`` for writing: a new data set, or the unfinished/finished one made with the same config.
+
+    Raises:
+        DatasetError: ``root`` holds a data set made with another config (unless ``overwrite``), or holds
+            something that is not a data set of this format (never deleted).
+    """
+    root = Path(root)
+    if root.exists() and any(root.iterdir()):
+        if not is_native(root):
+            raise DatasetError(
+                f"out={str(root)!r} exists and is not a {FORMAT} data set; refusing to write into it "
+                "(choose another out= or remove it yourself)"
+            )
+        group = zarr.open_group(str(root), mode="r+")
+        if group.attrs.get("config_hash") == config_hash:
+            return group
+        if not overwrite:
+            raise DatasetError(
+                f"out={str(root)!r} holds a data set made with another config (hash {group.attrs.get('config_hash')}"
+                f", this one {config_hash}); pass overwrite=true to replace it or choose another out="
+            )
+        shutil.rmtree(root)
+    group = zarr.open_group(str(root), mode="w")
+    height, width = image_hw
+    compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+    for name in ("img1", "img2"):
+        group.create_array(
+            name, shape=(num_pairs, height, width), chunks=(chunk_size, height, width), dtype="uint8",
+            compressors=compressor, fill_value=0,
+        )
+    for name, (shape, dtype) in _ARRAYS.items():
+        group.create_array(
+            name, shape=(num_pairs, *shape), chunks=(chunk_size, *shape), dtype=dtype, compressors=compressor,
+            fill_value=0,
+        )
+    group.create_array("texture", shape=(num_pairs,), chunks=(chunk_size,), dtype=str)
+    group.create_array("done", shape=(num_pairs,), chunks=(chunk_size,), dtype="bool", fill_value=False)
+    group.attrs.update(
+        {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "package_version": __version__,
+            "config": config,
+            "config_hash": config_hash,
+            "num_pairs": num_pairs,
+            "chunk_size": chunk_size,
+            "image_size": [height, width],
+            "intrinsics": intrinsics,
+        }
+    )
+    return group
+
+
+def pending_chunks(group: zarr.Group) -> list[int]:
+    """Indices of the chunks whose ``done`` flags are not all set."""
+    num_pairs, chunk_size = int(group.attrs["num_pairs"]), int(group.attrs["chunk_size"])
+    done = group["done"][:] if num_pairs else np.zeros(0, bool)
+    return [c for c in range(-(-num_pairs // chunk_size)) if not done[c * chunk_size : (c + 1) * chunk_size].all()]
+
+
+def write_chunk(group: zarr.Group, start: int, records) -> None:
+    """Write consecutive records starting at ``start``; the ``done`` flags go last."""
+    stop = start + len(records)
+    group["img1"][start:stop] = np.stack([r.img1 for r in records])
+    group["img2"][start:stop] = np.stack([r.img2 for r in records])
+    for name in _ARRAYS:
+        group[name][start:stop] = np.stack([np.asarray(getattr(r, name)) for r in records])
+    group["texture"][start:stop] = np.array([r.texture for r in records])
+    group["done"][start:stop] = True

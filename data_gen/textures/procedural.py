@@ -1,0 +1,79 @@
+"""Procedural grey-level textures, each fully determined by a random generator.
+
+Every kind returns a ``(height, width)`` float32 image in [0, 255]. Together with the photographs they give an
+unbounded number of distinct planes without any download.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def dead_leaves(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    """Occluding discs of random grey levels with power-law radii: natural-image-like edge statistics."""
+    image = np.full((height, width), rng.uniform(0, 255), np.float32)
+    size = max(height, width)
+    count = int(rng.integers(300, 1500))
+    # Radii ~ r^-3 between r_min and r_max (inverse-CDF sampling).
+    r_min, r_max = 2.0, size / 6.0
+    u = rng.random(count)
+    radii = 1.0 / np.sqrt(u / r_max**2 + (1 - u) / r_min**2)
+    centres = rng.random((count, 2)) * (width, height)
+    greys = rng.uniform(0, 255, count)
+    for (x, y), r, g in zip(centres, radii, greys):
+        cv2.circle(image, (int(x), int(y)), int(r), float(g), thickness=-1, lineType=cv2.LINE_AA)
+    return image
+
+
+def fractal_noise(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    """Sum of bicubically upsampled random grids over octaves, amplitude ~ 1 / frequency^beta."""
+    beta = rng.uniform(0.2, 0.9)
+    image = np.zeros((height, width), np.float32)
+    cells = 2
+    while cells < max(height, width) / 2:
+        grid = rng.standard_normal((cells * height // max(height, width) + 2, cells + 2)).astype(np.float32)
+        image += cv2.resize(grid, (width, height), interpolation=cv2.INTER_CUBIC) / cells**beta
+        cells *= 2
+    image -= image.min()
+    return 255.0 * image / max(float(image.max()), 1e-6)
+
+
+def shapes(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    """Random filled rectangles, ellipses and lines over a smooth gradient: man-made, floor-like scenes."""
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
+    angle = rng.uniform(0, 2 * np.pi)
+    ramp = np.cos(angle) * xx / width + np.sin(angle) * yy / height
+    image = (rng.uniform(40, 215) + rng.uniform(-60, 60) * ramp).astype(np.float32)
+    for _ in range(int(rng.integers(40, 200))):
+        grey = float(rng.uniform(0, 255))
+        x, y = int(rng.integers(0, width)), int(rng.integers(0, height))
+        s = int(rng.integers(4, max(height, width) // 5))
+        kind = rng.integers(3)
+        if kind == 0:
+            cv2.rectangle(image, (x, y), (x + s, y + int(rng.integers(4, s + 5))), grey, -1)
+        elif kind == 1:
+            axes = (s, int(rng.integers(2, s + 3)))
+            cv2.ellipse(image, (x, y), axes, float(rng.uniform(0, 180)), 0, 360, grey, -1, cv2.LINE_AA)
+        else:
+            end = (x + int(rng.integers(-s, s + 1)) * 3, y + int(rng.integers(-s, s + 1)) * 3)
+            cv2.line(image, (x, y), end, grey, int(rng.integers(1, 6)), cv2.LINE_AA)
+    return np.clip(image, 0, 255)
+
+
+def gratings(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    """Superposed sinusoidal gratings of random period, direction and phase, modulated by fractal noise so that
+    the pattern never repeats exactly (a periodic plane has no unique motion)."""
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
+    image = np.zeros((height, width), np.float32)
+    for _ in range(int(rng.integers(2, 5))):
+        angle = rng.uniform(0, np.pi)
+        period = rng.uniform(6, 80)
+        phase = rng.uniform(0, 2 * np.pi)
+        image += np.sin(2 * np.pi * (np.cos(angle) * xx + np.sin(angle) * yy) / period + phase)
+    image = image * (0.25 + fractal_noise(rng, height, width) / 255.0) + 0.02 * fractal_noise(rng, height, width)
+    image -= image.min()
+    return 255.0 * image / max(float(image.max()), 1e-6)
+
+
+KINDS = {"dead_leaves": dead_leaves, "fractal_noise": fractal_noise, "shapes": shapes, "gratings": gratings}

@@ -1,0 +1,54 @@
+"""The single source of truth for frames, homographies and warping (``shared/spec/CONVENTIONS.md``).
+
+Used by the data generator, the networks, the losses and the evaluation alike.
+"""
+
+from .camera import IMAGE_HEIGHT, IMAGE_WIDTH, Intrinsics, pixel_homography
+from .homography import (
+    camera_H_plane,
+    compose_translation,
+    homo8_from_poses,
+    homography_from_homo8,
+    homography_from_rtn,
+    inverse_3x3,
+    invert_homo8,
+    invert_rtn,
+    relative_pose,
+    rtn_from_homo8,
+)
+from .rotations import (
+    euler_rates_from_body_rates,
+    euler_to_rotation,
+    plane_normal_in_camera,
+    rotation_to_euler,
+    tilt_from_plane_normal,
+    wrap_angle,
+)
+from .warp import motion_flow, pixel_grid, transform_pixels, warp_by_homography
+
+__all__ = [
+    "IMAGE_HEIGHT",
+    "IMAGE_WIDTH",
+    "Intrinsics",
+    "camera_H_plane",
+    "compose_translation",
+    "euler_rates_from_body_rates",
+    "euler_to_rotation",
+    "homo8_from_poses",
+    "homography_from_homo8",
+    "homography_from_rtn",
+    "inverse_3x3",
+    "invert_homo8",
+    "invert_rtn",
+    "motion_flow",
+    "pixel_grid",
+    "pixel_homography",
+    "plane_normal_in_camera",
+    "relative_pose",
+    "rotation_to_euler",
+    "rtn_from_homo8",
+    "tilt_from_plane_normal",
+    "transform_pixels",
+    "warp_by_homography",
+    "wrap_angle",
+]

@@ -1,0 +1,68 @@
+"""Pinhole intrinsics and the pixel <-> normalized coordinate change of a homography."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from .homography import inverse_3x3
+
+IMAGE_HEIGHT = 224
+IMAGE_WIDTH = 320
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of an undistorted ``width x height`` camera (pixel centres at integer coordinates).
+
+    The default is the paper's camera: 320 x 224, 90° horizontal field of view,
+    ``fx = fy = cx = (W - 1) / 2 = 159.5``, ``cy = (H - 1) / 2 = 111.5``.
+    """
+
+    fx: float = (IMAGE_WIDTH - 1) / 2
+    fy: float = (IMAGE_WIDTH - 1) / 2
+    cx: float = (IMAGE_WIDTH - 1) / 2
+    cy: float = (IMAGE_HEIGHT - 1) / 2
+    width: int = IMAGE_WIDTH
+    height: int = IMAGE_HEIGHT
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            if int(getattr(self, name)) < 2:
+                raise ValueError(f"intrinsics.{name} must be at least 2 pixels, got {getattr(self, name)}")
+        for name in ("fx", "fy"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"intrinsics.{name} must be positive, got {getattr(self, name)}")
+        # The networks need identical intrinsics in training and use: a principal point far from the centre
+        # almost always means intrinsics written for another image size.
+        for name, size in (("cx", self.width), ("cy", self.height)):
+            centre = (size - 1) / 2
+            value = float(getattr(self, name))
+            if abs(value - centre) > 0.05 * size:
+                raise ValueError(
+                    f"intrinsics.{name}={value} does not match the image size {self.width}x{self.height}: "
+                    f"expected within 5% of the image centre {centre}"
+                )
+
+    def matrix(self, dtype: torch.dtype = torch.float64, device: torch.device | str | None = None) -> Tensor:
+        """``(3, 3)`` camera matrix ``K``."""
+        return torch.tensor(
+            [[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]], dtype=dtype, device=device
+        )
+
+
+def pixel_homography(norm_H: Tensor, K_dst: Tensor, K_src: Tensor | None = None) -> Tensor:
+    """Express a normalized-coordinate homography in pixels: ``K_dst @ norm_H @ K_src⁻¹``.
+
+    Args:
+        norm_H: ``(..., 3, 3)`` homography between normalized coordinates, e.g. ``cam2_H_cam1``.
+        K_dst: ``(3, 3)`` or ``(..., 3, 3)`` intrinsics of the frame ``norm_H`` maps to.
+        K_src: intrinsics of the frame it maps from (defaults to ``K_dst``).
+
+    Returns:
+        ``(..., 3, 3)`` pixel homography, e.g. ``cam2_Hpix_cam1``: pixel ``[u, v, 1]`` of image 1 -> image 2.
+    """
+    K_src = K_dst if K_src is None else K_src
+    return K_dst.to(norm_H) @ norm_H @ inverse_3x3(K_src.to(norm_H))

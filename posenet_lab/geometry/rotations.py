@@ -1,0 +1,111 @@
+"""Euler angles and rotation matrices in the project's Z-Y-X convention.
+
+Frames (see ``shared/spec/CONVENTIONS.md``): world x north, y east, z down; the camera's z axis is its optical
+axis. An attitude ``(roll, pitch, yaw)`` gives the rotation from world to camera
+
+    cam_R_world = R_x(roll) @ R_y(pitch) @ R_z(yaw)
+
+with the *passive* elementary matrices ``R_z(psi) = [[c, s, 0], [-s, c, 0], [0, 0, 1]]`` and so on. All functions
+are batched over any leading dimensions and differentiable.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+
+def _check_last_dim(x: Tensor, size: int, name: str) -> None:
+    if x.shape[-1] != size:
+        raise ValueError(f"{name} must have shape (..., {size}), got {tuple(x.shape)}")
+
+
+def _check_matrix(x: Tensor, name: str) -> None:
+    if x.shape[-2:] != (3, 3):
+        raise ValueError(f"{name} must have shape (..., 3, 3), got {tuple(x.shape)}")
+
+
+def euler_to_rotation(euler_rpy: Tensor) -> Tensor:
+    """Rotation from world to camera for Z-Y-X Euler angles.
+
+    Args:
+        euler_rpy: ``(..., 3)`` roll, pitch, yaw in radians.
+
+    Returns:
+        ``(..., 3, 3)`` matrix ``cam_R_world``; ``x_cam = cam_R_world @ x_world`` for a direction vector.
+    """
+    _check_last_dim(euler_rpy, 3, "euler_rpy")
+    c = torch.cos(euler_rpy)
+    s = torch.sin(euler_rpy)
+    cr, cp, cy = c.unbind(-1)
+    sr, sp, sy = s.unbind(-1)
+    rows = [
+        cp * cy, cp * sy, -sp,
+        sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp,
+        cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp,
+    ]
+    return torch.stack(rows, dim=-1).reshape(*euler_rpy.shape[:-1], 3, 3)
+
+
+def rotation_to_euler(cam_R_world: Tensor) -> Tensor:
+    """Inverse of :func:`euler_to_rotation`: ``(..., 3, 3)`` -> ``(..., 3)`` roll, pitch, yaw.
+
+    Pitch is returned in [-pi/2, pi/2], roll and yaw in (-pi, pi].
+    """
+    _check_matrix(cam_R_world, "cam_R_world")
+    r = cam_R_world
+    pitch = -torch.asin(r[..., 0, 2].clamp(-1.0, 1.0))
+    yaw = torch.atan2(r[..., 0, 1], r[..., 0, 0])
+    roll = torch.atan2(r[..., 1, 2], r[..., 2, 2])
+    return torch.stack([roll, pitch, yaw], dim=-1)
+
+
+def euler_rates_from_body_rates(euler_rpy: Tensor, body_rates: Tensor) -> Tensor:
+    """Z-Y-X Euler angle rates from body (camera-frame) angular rates.
+
+    Args:
+        euler_rpy: ``(..., 3)`` current roll, pitch, yaw.
+        body_rates: ``(..., 3)`` angular velocity of the camera in its own frame, rad/s.
+
+    Returns:
+        ``(..., 3)`` time derivatives of roll, pitch, yaw (the standard kinematic matrix; singular at pitch ±90°).
+    """
+    _check_last_dim(euler_rpy, 3, "euler_rpy")
+    _check_last_dim(body_rates, 3, "body_rates")
+    roll, pitch = euler_rpy[..., 0], euler_rpy[..., 1]
+    p, q, r = body_rates.unbind(-1)
+    sr, cr = torch.sin(roll), torch.cos(roll)
+    tp, cp = torch.tan(pitch), torch.cos(pitch)
+    roll_rate = p + (q * sr + r * cr) * tp
+    pitch_rate = q * cr - r * sr
+    yaw_rate = (q * sr + r * cr) / cp
+    return torch.stack([roll_rate, pitch_rate, yaw_rate], dim=-1)
+
+
+def plane_normal_in_camera(roll_pitch: Tensor) -> Tensor:
+    """Normal of the ground plane (world +z, pointing down) in the camera frame.
+
+    Args:
+        roll_pitch: ``(..., 2)`` the camera's roll and pitch (yaw does not change the normal).
+
+    Returns:
+        ``(..., 3)`` ``n_cam = cam_R_world @ [0, 0, 1]``.
+    """
+    _check_last_dim(roll_pitch, 2, "roll_pitch")
+    roll, pitch = roll_pitch.unbind(-1)
+    return torch.stack(
+        [-torch.sin(pitch), torch.sin(roll) * torch.cos(pitch), torch.cos(roll) * torch.cos(pitch)], dim=-1
+    )
+
+
+def tilt_from_plane_normal(n_cam: Tensor) -> Tensor:
+    """Inverse of :func:`plane_normal_in_camera`: unit ``(..., 3)`` normal -> ``(..., 2)`` roll, pitch."""
+    _check_last_dim(n_cam, 3, "n_cam")
+    pitch = -torch.asin(n_cam[..., 0].clamp(-1.0, 1.0))
+    roll = torch.atan2(n_cam[..., 1], n_cam[..., 2])
+    return torch.stack([roll, pitch], dim=-1)
+
+
+def wrap_angle(angle: Tensor) -> Tensor:
+    """Wrap angles to [-pi, pi)."""
+    return torch.remainder(angle + torch.pi, 2 * torch.pi) - torch.pi

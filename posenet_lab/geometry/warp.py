@@ -1,0 +1,91 @@
+"""Pixel grids and homography warping with ``grid_sample(align_corners=True)``.
+
+Pixel ``(u, v)`` has its centre at integer coordinates, ``u`` to the right (columns), ``v`` down (rows). With
+``align_corners=True`` the normalized sampling coordinate of column ``u`` in an image of width ``W`` is
+``2 u / (W - 1) - 1``. The grids are built by hand (no ``affine_grid``) so that the warp exports to ONNX.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+
+def pixel_grid(height: int, width: int, dtype: torch.dtype = torch.float32, device=None) -> Tensor:
+    """``(H * W, 3)`` homogeneous pixel coordinates ``[u, v, 1]`` in row-major order (row ``v``, column ``u``)."""
+    v, u = torch.meshgrid(
+        torch.arange(height, dtype=dtype, device=device),
+        torch.arange(width, dtype=dtype, device=device),
+        indexing="ij",
+    )
+    return torch.stack([u, v, torch.ones_like(u)], dim=-1).reshape(-1, 3)
+
+
+def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
+    """Map every pixel of a ``height x width`` destination image through a pixel homography.
+
+    Args:
+        src_H_dst: ``(B, 3, 3)`` pixel homography from destination to source pixels.
+
+    Returns:
+        ``(B, H, W, 3)`` homogeneous source coordinates ``(x, y, w)`` before the perspective division.
+    """
+    grid = pixel_grid(height, width, dtype=src_H_dst.dtype, device=src_H_dst.device)
+    points = grid @ src_H_dst.transpose(-1, -2)
+    return points.reshape(src_H_dst.shape[0], height, width, 3)
+
+
+def warp_by_homography(
+    src: Tensor, src_H_dst: Tensor, out_hw: tuple[int, int] | None = None, eps: float = 1e-8
+) -> tuple[Tensor, Tensor]:
+    """Resample ``src`` into the destination frame: output pixel ``p`` takes ``src`` at ``src_H_dst @ p``.
+
+    Bilinear, ``align_corners=True``, zeros outside. For an image pair, ``src`` is image 2 and ``src_H_dst``
+    is ``cam2_Hpix_cam1``: the result is image 2 seen from camera 1.
+
+    Args:
+        src: ``(B, C, H_src, W_src)`` images or feature maps (a batch of 1 is broadcast over ``src_H_dst``).
+        src_H_dst: ``(B, 3, 3)`` pixel homography from destination pixels to source pixels.
+        out_hw: destination size ``(H, W)``; defaults to the source size.
+
+    Returns:
+        ``warped (B, C, H, W)`` and ``valid (B, 1, H, W)``: 1 where the sample point lies in front of the camera
+        and inside the source image, 0 elsewhere (mask these pixels out of photometric losses).
+    """
+    if src.dim() != 4:
+        raise ValueError(f"src must have shape (B, C, H, W), got {tuple(src.shape)}")
+    if src_H_dst.dim() != 3 or src_H_dst.shape[-2:] != (3, 3):
+        raise ValueError(f"src_H_dst must have shape (B, 3, 3), got {tuple(src_H_dst.shape)}")
+    height_src, width_src = src.shape[-2:]
+    height, width = out_hw if out_hw is not None else (height_src, width_src)
+    batch = src_H_dst.shape[0]
+    if src.shape[0] == 1 and batch > 1:
+        src = src.expand(batch, -1, -1, -1)
+    elif src.shape[0] != batch:
+        raise ValueError(f"src has batch {src.shape[0]} but src_H_dst has batch {batch}")
+    xyw = transform_pixels(src_H_dst.to(src.dtype), height, width)
+    w = xyw[..., 2]
+    in_front = w > eps
+    w_safe = torch.where(in_front, w, torch.ones_like(w))
+    x = xyw[..., 0] / w_safe
+    y = xyw[..., 1] / w_safe
+    inside = in_front & (x >= 0) & (x <= width_src - 1) & (y >= 0) & (y <= height_src - 1)
+    grid = torch.stack([2.0 * x / (width_src - 1) - 1.0, 2.0 * y / (height_src - 1) - 1.0], dim=-1)
+    grid = torch.where(in_front.unsqueeze(-1), grid, torch.full_like(grid, -2.0))
+    warped = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+    return warped, inside.unsqueeze(1).to(src.dtype)
+
+
+def motion_flow(dst_H_src: Tensor, height: int, width: int) -> Tensor:
+    """Displacement of every pixel of a ``height x width`` image under a pixel homography.
+
+    Args:
+        dst_H_src: ``(B, 3, 3)`` pixel homography, e.g. from an image's exposure start to its exposure end.
+
+    Returns:
+        ``(B, H, W, 2)`` flow ``(du, dv)`` in pixels.
+    """
+    xyw = transform_pixels(dst_H_src, height, width)
+    grid = pixel_grid(height, width, dtype=dst_H_src.dtype, device=dst_H_src.device).reshape(height, width, 3)
+    return xyw[..., :2] / xyw[..., 2:3] - grid[..., :2]
