@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
-
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.geometry import Intrinsics
+
+from .store import config_digest
 
 SPLITS = ("train", "val", "test")
 SPLIT_STREAM = {name: k for k, name in enumerate(SPLITS)}
@@ -124,5 +123,4 @@ def identity(cfg: DictConfig, num_pairs: int) -> tuple[dict, str]:
         resolved.pop(key, None)
     resolved.pop("hydra", None)
     resolved["num_pairs"] = num_pairs
-    digest = hashlib.sha256(json.dumps(resolved, sort_keys=True).encode()).hexdigest()[:16]
-    return resolved, digest
+    return resolved, config_digest(resolved)

@@ -116,7 +116,8 @@ def render_torch(
     H = torch.as_tensor(tex_H_img, dtype=torch.float32, device=device)
     acc = torch.zeros(height, width, device=device)
     for start in range(0, len(H), batch):
-        warped, _ = warp_by_homography(src, H[start : start + batch], (height, width))
+        H_batch = H[start : start + batch]
+        warped, _ = warp_by_homography(src.expand(len(H_batch), -1, -1, -1), H_batch, (height, width))
         acc += warped.sum(dim=(0, 1))
     return (acc / len(H)).cpu().numpy()
 

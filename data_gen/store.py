@@ -20,6 +20,8 @@ Attributes: ``format``, ``format_version``, ``package_version``, ``config`` (the
 
 from __future__ import annotations
 
+import hashlib
+import json
 import shutil
 from pathlib import Path
 
@@ -41,6 +43,11 @@ _ARRAYS = {
     "mean_gradient": ((2,), "float32"),
     "seed_key": ((4,), "int64"),
 }
+
+
+def config_digest(config: dict) -> str:
+    """Short stable hash of a JSON-able config: two data sets with the same digest hold the same bytes."""
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:16]
 
 
 class DatasetError(ValueError):

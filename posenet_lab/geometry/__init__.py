@@ -24,9 +24,14 @@ from .rotations import (
     tilt_from_plane_normal,
     wrap_angle,
 )
+from .targets import DIRECTIONS, TARGETS, exposure_poses, pair_homo8
 from .warp import motion_flow, pixel_grid, transform_pixels, warp_by_homography
 
 __all__ = [
+    "DIRECTIONS",
+    "TARGETS",
+    "exposure_poses",
+    "pair_homo8",
     "IMAGE_HEIGHT",
     "IMAGE_WIDTH",
     "Intrinsics",

@@ -45,7 +45,7 @@ def warp_by_homography(
     is ``cam2_Hpix_cam1``: the result is image 2 seen from camera 1.
 
     Args:
-        src: ``(B, C, H_src, W_src)`` images or feature maps (a batch of 1 is broadcast over ``src_H_dst``).
+        src: ``(B, C, H_src, W_src)`` images or feature maps (``src.expand(B, ...)`` one image for many warps).
         src_H_dst: ``(B, 3, 3)`` pixel homography from destination pixels to source pixels.
         out_hw: destination size ``(H, W)``; defaults to the source size.
 
@@ -59,11 +59,7 @@ def warp_by_homography(
         raise ValueError(f"src_H_dst must have shape (B, 3, 3), got {tuple(src_H_dst.shape)}")
     height_src, width_src = src.shape[-2:]
     height, width = out_hw if out_hw is not None else (height_src, width_src)
-    batch = src_H_dst.shape[0]
-    if src.shape[0] == 1 and batch > 1:
-        src = src.expand(batch, -1, -1, -1)
-    elif src.shape[0] != batch:
-        raise ValueError(f"src has batch {src.shape[0]} but src_H_dst has batch {batch}")
+    torch._check(src.shape[0] == src_H_dst.shape[0], lambda: "src and src_H_dst must have the same batch size")
     xyw = transform_pixels(src_H_dst.to(src.dtype), height, width)
     w = xyw[..., 2]
     in_front = w > eps

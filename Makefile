@@ -1,0 +1,38 @@
+# Set-up and the two commands of the README. TORCH_SPEC lets CI (and machines with a local CPU wheel) choose
+# the torch build; users get whatever pip picks for their platform.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH_SPEC ?= torch
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install demo test test-all benchmark clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+# The main job on the embedded default data: generate a small data set, then inspect it.
+demo: $(STAMP)
+	$(BIN)/python -m data_gen.generate data_gen=quick split=train out=outputs/data/quick/train
+	$(BIN)/python -m data_gen.inspect root=outputs/data/quick/train
+	@echo "demo: statistics in outputs/data/quick/train/stats.json, pictures in outputs/data/quick/train/preview.png"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m "slow or not slow"
+
+benchmark: $(STAMP)
+	$(BIN)/python -m benchmarks.data_gen
+
+clean:
+	rm -rf $(VENV) outputs .pytest_cache

@@ -1,0 +1,12 @@
+# python -m data_gen.export root=DIR out=DIR2 format=posenet_planar
+root: ???
+out: ???
+format: posenet_planar
+overwrite: false
+progress: true
+
+hydra:
+  run:
+    dir: outputs/hydra/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,37 @@
+"""``python -m data_gen.export root=DIR out=DIR2 format=posenet_planar``: a native data set as PoseNet_Planar
+folders ``DIR2/<split>/<preset>/<index>_<texture>-img_1.png`` ... (the published layout)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+from tqdm import tqdm
+
+from . import planar
+from .datasets import NativePairs
+
+
+def export(cfg: DictConfig) -> Path:
+    if cfg.format != "posenet_planar":
+        raise ValueError(f"format={cfg.format!r} is not an export format; use 'posenet_planar'")
+    pairs = NativePairs(cfg.root)
+    config = pairs.group.attrs.get("config", {})
+    folder = Path(cfg.out) / str(config.get("split", "train")) / str(config.get("data_gen", {}).get("name", "pairs"))
+    if folder.exists() and any(folder.iterdir()) and not cfg.overwrite:
+        raise FileExistsError(f"out={cfg.out!r}: {folder} is not empty; pass overwrite=true or choose another out=")
+    for index in tqdm(range(len(pairs)), unit="pair", disable=not cfg.progress):
+        img1, img2, poses = pairs.pair(index)
+        planar.write_pair(folder, pairs.name(index), img1, img2, poses)
+    print(f"data_gen.export: {len(pairs)} pairs written to {folder}")
+    return folder
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="data_export")
+def main(cfg: DictConfig) -> None:
+    export(cfg)
+
+
+if __name__ == "__main__":
+    main()

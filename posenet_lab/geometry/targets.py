@@ -1,0 +1,42 @@
+"""Ground-truth targets of a pair from its four recorded poses.
+
+``poses (..., 4, 6)`` holds image 1 exposure start, image 1 end, image 2 start, image 2 end. The ``start``
+target uses the start poses (the paper's default); ``mid`` uses the mean of start and end (the paper's "*"
+rows), with angles averaged across the ±pi wrap.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from .homography import homo8_from_poses
+from .rotations import wrap_angle
+
+TARGETS = ("start", "mid")
+DIRECTIONS = ("12", "21")
+
+
+def exposure_poses(poses: Tensor, target: str) -> tuple[Tensor, Tensor]:
+    """``(..., 4, 6)`` recorded poses -> the ``(..., 6)`` poses that represent image 1 and image 2."""
+    if target not in TARGETS:
+        raise ValueError(f"target={target!r} is unknown; use one of {TARGETS}")
+    if poses.shape[-2:] != (4, 6):
+        raise ValueError(f"poses must have shape (..., 4, 6), got {tuple(poses.shape)}")
+    if target == "start":
+        return poses[..., 0, :], poses[..., 2, :]
+
+    def mean(start: Tensor, end: Tensor) -> Tensor:
+        angles = start[..., :3] + 0.5 * wrap_angle(end[..., :3] - start[..., :3])
+        return torch.cat([angles, 0.5 * (start[..., 3:] + end[..., 3:])], dim=-1)
+
+    return mean(poses[..., 0, :], poses[..., 1, :]), mean(poses[..., 2, :], poses[..., 3, :])
+
+
+def pair_homo8(poses: Tensor, target: str = "start", direction: str = "12") -> Tensor:
+    """Ground-truth homo8 ``(..., 8)`` of a pair: ``12`` maps image 1 to image 2 (warp image 2 into image 1),
+    ``21`` the other way (the second half of the paper's bidirectional training)."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction={direction!r} is unknown; use one of {DIRECTIONS}")
+    pose1, pose2 = exposure_poses(poses, target)
+    return homo8_from_poses(pose1, pose2) if direction == "12" else homo8_from_poses(pose2, pose1)
