@@ -29,7 +29,7 @@ placement:
   min_texture_px_per_image_px: 0.25   # a smaller texture is tiled by mirroring rather than magnified further
   max_texture_px: 2048                # density is lowered so that no texture side exceeds this
   # Pairs in which a ray meets the plane farther than this from the nadir are redrawn (horizon in view or
-  # nearly): about 1.3 % of the paper's envelope at 85 deg.
+  # nearly): about 2 % of the paper's envelope at 85 deg.
   max_ray_angle_deg: 85
 
 rejection:

@@ -1,0 +1,259 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import zarr
+from PIL import Image
+
+from data_gen import store
+from data_gen.config import ConfigError
+from data_gen.datasets import NativePairs
+from data_gen.generate import generate
+from data_gen.pairs import PairGenerator
+from data_gen.statistics import dataset_statistics
+from posenet_lab.geometry import Intrinsics
+
+from .conftest import REPO, compose_config
+
+
+def read_all(root):
+    g = zarr.open_group(str(root), mode="r")
+    return {name: g[name][:] for name in ("img1", "img2", "poses", "seed_key", "texture", "done")}
+
+
+def test_same_bytes_for_any_number_of_workers(generate_cfg, tmp_path):
+    generate(generate_cfg(out=tmp_path / "w1"))
+    generate(generate_cfg("workers=2", out=tmp_path / "w2"))
+    a, b = read_all(tmp_path / "w1"), read_all(tmp_path / "w2")
+    assert a["done"].all() and b["done"].all()
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert a["img1"].shape == (8, 224, 320) and a["img1"].dtype == np.uint8
+    assert len({img.tobytes() for img in a["img1"]}) == 8  # distinct planes
+    attrs = zarr.open_group(str(tmp_path / "w1"), mode="r").attrs
+    assert attrs["format"] == store.FORMAT and attrs["config"]["seed"] == 0 and "package_version" in attrs
+
+
+def test_sample_depends_only_on_seed_and_index(generate_cfg, tmp_path):
+    generate(generate_cfg("num_pairs=8", out=tmp_path / "a"))
+    generate(generate_cfg("num_pairs=12", out=tmp_path / "b"))
+    a, b = read_all(tmp_path / "a"), read_all(tmp_path / "b")
+    np.testing.assert_array_equal(a["img1"], b["img1"][:8])
+    generate(generate_cfg("seed=1", out=tmp_path / "c"))
+    assert not np.array_equal(a["img1"], read_all(tmp_path / "c")["img1"])
+    generate(generate_cfg("split=val", out=tmp_path / "d"))
+    assert not np.array_equal(a["img1"], read_all(tmp_path / "d")["img1"])
+
+
+def test_killed_run_resumes_to_identical_data(generate_cfg, tmp_path):
+    reference = tmp_path / "ref"
+    generate(generate_cfg(out=reference))
+    partial = tmp_path / "partial"
+    generate(generate_cfg(out=partial))
+    group = zarr.open_group(str(partial), mode="r+")
+    # Simulate a kill in the middle of chunk 1: its images half written, its done flags never set.
+    group["done"][4:8] = False
+    group["img1"][4:6] = 0
+    summary = generate(generate_cfg(out=partial))
+    assert summary["generated_now"] == 4 and summary["already_done"] == 4
+    a, b = read_all(reference), read_all(partial)
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert generate(generate_cfg(out=partial))["generated_now"] == 0
+
+
+def test_other_config_refused_unless_overwrite(generate_cfg, tmp_path):
+    out = tmp_path / "data"
+    generate(generate_cfg(out=out))
+    with pytest.raises(store.DatasetError, match="another config"):
+        generate(generate_cfg("seed=3", out=out))
+    assert read_all(out)["done"].all()  # nothing lost
+    generate(generate_cfg("seed=3", "overwrite=true", out=out))
+    assert zarr.open_group(str(out), mode="r").attrs["config"]["seed"] == 3
+
+
+def test_never_writes_into_a_foreign_folder(generate_cfg, tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("precious")
+    with pytest.raises(store.DatasetError, match="not a posenet_lab.native"):
+        generate(generate_cfg("overwrite=true", out=out))
+    assert (out / "notes.txt").read_text() == "precious"
+
+
+@pytest.mark.parametrize(
+    "override, setting",
+    [
+        ("data_gen.timing.exposure_s=[0.01,0.05]", "exposure_s"),
+        ("data_gen.attitude_deg.roll=[10,-10]", "attitude_deg.roll"),
+        ("data_gen.velocity.z=[1,-1]", "velocity.z"),
+        ("num_pairs=-1", "num_pairs"),
+        ("data_gen.intrinsics.cx=300", "cx"),
+        ("data_gen.image.width=640", "cx"),
+        ("data_gen.timing.dt=0", "dt"),
+        ("workers=0", "workers"),
+        ("renderer=opengl", "renderer"),
+        ("data_gen.attitude_deg.roll=[70,80]", "max_ray_angle_deg"),
+    ],
+)
+def test_bad_config_fails_before_any_work(generate_cfg, tmp_path, override, setting):
+    out = tmp_path / "never"
+    with pytest.raises(ConfigError, match=setting.replace(".", r"\.")):
+        generate(generate_cfg(override, out=out))
+    assert not out.exists()
+
+
+def test_texture_folder_reads_every_kind_and_skips_bad_files(generate_cfg, tmp_path):
+    folder = tmp_path / "textures" / "nested"
+    folder.mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    noise = (rng.random((300, 400)) * 255).astype(np.uint8)
+    Image.fromarray(noise).save(folder / "grey.png")
+    Image.fromarray(np.stack([noise] * 3, -1)).save(folder / "rgb.jpg")
+    Image.fromarray(np.stack([noise] * 4, -1)).save(folder / "rgba.png")
+    Image.fromarray(noise.astype(np.uint16) * 257).save(folder / "sixteen.png")
+    Image.fromarray(noise[:20, :20]).save(folder / "tiny.png")
+    (folder / "broken.png").write_bytes(b"not an image at all")
+    full = (folder / "rgb.jpg").read_bytes()
+    (folder / "truncated.jpg").write_bytes(full[: len(full) // 3])
+    cfg = generate_cfg("textures=folder", f"textures.root={tmp_path / 'textures'}", "num_pairs=16")
+    summary = generate(cfg)
+    used = set(read_all(cfg.out)["texture"])
+    assert used <= {"nested/grey.png", "nested/rgb.jpg", "nested/rgba.png", "nested/sixteen.png"}
+    assert len(used) == 4
+    skipped = summary["skipped_texture_files"]
+    assert skipped.get("too_small", 0) >= 1 and sum(skipped.values()) >= 3
+
+
+def test_texture_folder_without_readable_image_fails_early(generate_cfg, tmp_path):
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    (folder / "a.png").write_bytes(b"garbage")
+    with pytest.raises(ValueError, match="none of its 1 image files"):
+        generate(generate_cfg("textures=folder", f"textures.root={folder}", out=tmp_path / "o"))
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ValueError, match="holds no image file"):
+        generate(generate_cfg("textures=folder", f"textures.root={empty}", out=tmp_path / "o"))
+    assert not (tmp_path / "o").exists()
+
+
+def test_texture_poor_pairs_are_rejected_and_counted(generate_cfg):
+    summary = generate(generate_cfg("data_gen.rejection.min_mean_gradient=3.0", "data_gen.rejection.max_attempts=200"))
+    gradients = read_all_gradients(summary["out"])
+    assert summary["rejected_texture_poor"] > 0
+    assert gradients.min() >= 3.0
+
+
+def read_all_gradients(root):
+    return zarr.open_group(str(root), mode="r")["mean_gradient"][:]
+
+
+def test_torch_renderer_matches_cv2_within_one_grey_level(generate_cfg, tmp_path):
+    cfg = generate_cfg("num_pairs=4")
+    a = PairGenerator(cfg).generate(range(4)).records
+    b = PairGenerator(generate_cfg("num_pairs=4", "renderer=torch")).generate(range(4)).records
+    for ra, rb in zip(a, b):
+        for x, y in ((ra.img1, rb.img1), (ra.img2, rb.img2)):
+            diff = np.abs(x.astype(int) - y.astype(int))
+            assert diff.max() <= 1, diff.max()
+
+
+def psnr(a: np.ndarray, b: np.ndarray) -> float:
+    mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2)
+    return float("inf") if mse == 0 else 10 * np.log10(255.0**2 / mse)
+
+
+def test_adaptive_blur_is_close_to_full_integration(generate_cfg):
+    full = PairGenerator(generate_cfg()).generate(range(6)).records
+    adaptive = PairGenerator(generate_cfg("data_gen.blur.adaptive=true")).generate(range(6)).records
+    assert sum(r.renders.sum() for r in adaptive) < sum(r.renders.sum() for r in full)
+    for rf, ra in zip(full, adaptive):
+        assert (rf.renders == 100).all()
+        assert psnr(rf.img1, ra.img1) >= 40 and psnr(rf.img2, ra.img2) >= 40
+
+
+@pytest.mark.parametrize("preset", ["paper", "quick", "blur_sweep", "disparity_sweep"])
+def test_ground_truth_explains_every_preset(generate_cfg, preset):
+    cfg = generate_cfg(f"data_gen={preset}", "num_pairs=8")
+    generate(cfg)
+    stats = dataset_statistics(NativePairs(cfg.out), Intrinsics())
+    assert stats["photometric_error_gt"] < stats["photometric_error_derotated"] / 5
+
+
+def test_presets_carry_the_papers_settings():
+    paper = compose_config("generate", ["data_gen=paper"]).data_gen
+    assert dict(paper.split_sizes) == {"train": 82172, "val": 9948, "test": 30565}
+    assert paper.timing.dt == 1e-4 and paper.timing.fps == 30 and list(paper.timing.exposure_s) == [0.01, 0.01]
+    blur = compose_config("generate", ["data_gen=blur_sweep"]).data_gen
+    assert list(blur.timing.exposure_s) == [0.0002, 0.02] and blur.velocity.norm == 5.0
+    assert all(list(v) == [0, 0] for v in blur.body_rates_deg.values())
+    disparity = compose_config("generate", ["data_gen=disparity_sweep"]).data_gen
+    assert list(disparity.timing.exposure_s) == [0.0002, 0.0002] and disparity.velocity.mode == "box"
+
+
+def test_blur_sweep_velocity_norm_and_exposures(generate_cfg):
+    cfg = generate_cfg("data_gen=blur_sweep", "num_pairs=8")
+    generate(cfg)
+    g = zarr.open_group(str(cfg.out), mode="r")
+    np.testing.assert_allclose(np.linalg.norm(g["velocity_heading"][:], axis=1), 5.0)
+    exposures = g["exposure_s"][:]
+    assert exposures.min() >= 0.0002 and exposures.max() <= 0.02 and np.ptp(exposures) > 0
+    np.testing.assert_array_equal(g["renders"][:, 0], np.rint(exposures / 1e-4))
+
+
+def run_module(*args, cwd=REPO):
+    result = subprocess.run([sys.executable, "-m", *args], cwd=cwd, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result
+
+
+def test_command_line_generate_export_import_inspect(tmp_path):
+    """The README's commands end to end: generate, export to PoseNet_Planar folders, import, inspect."""
+    native = tmp_path / "native"
+    out = run_module(
+        "data_gen.generate", "data_gen=quick", "split=train", "num_pairs=6", "seed=5", "workers=2",
+        f"out={native}", "chunk_size=4", f"hydra.run.dir={tmp_path / 'hydra'}",
+    )
+    assert "6 pairs" in out.stdout
+    planar = tmp_path / "planar"
+    run_module("data_gen.export", f"root={native}", f"out={planar}", "format=posenet_planar", "progress=false",
+               f"hydra.run.dir={tmp_path / 'hydra'}")
+    files = sorted(p.name for p in (planar / "train" / "quick").iterdir())
+    assert len(files) == 18 and files[0].endswith("-absolutePose.txt")
+    reimported = tmp_path / "reimported"
+    run_module("data_gen.import_planar", f"root={planar}", f"out={reimported}", "progress=false",
+               f"hydra.run.dir={tmp_path / 'hydra'}")
+    a, b = read_all(native), read_all(reimported)
+    np.testing.assert_array_equal(a["img1"], b["img1"])
+    np.testing.assert_allclose(a["poses"], b["poses"], atol=1e-8)
+    for root, fmt in ((native, "native"), (planar, "posenet_planar")):
+        run_module("data_gen.inspect", f"root={root}", f"format={fmt}", f"hydra.run.dir={tmp_path / 'hydra'}")
+        stats = json.loads((Path(root) / "stats.json").read_text())
+        assert stats["num_pairs"] == 6 and len(stats["mean_flow_px"]) == 2 and len(stats["max_flow_px"]) == 2
+        assert stats["photometric_error_gt"] < stats["photometric_error_derotated"] / 5
+        assert (Path(root) / "preview.png").stat().st_size > 0
+
+
+def test_import_of_published_fixture_pairs(planar_fixture_root, tmp_path):
+    from data_gen.import_planar import import_planar
+
+    cfg = compose_config("data_import", [f"root={planar_fixture_root}", f"out={tmp_path / 'n'}", "progress=false"])
+    import_planar(cfg)
+    pairs = NativePairs(tmp_path / "n")
+    assert len(pairs) == 3
+    stats = dataset_statistics(pairs, Intrinsics())
+    assert stats["photometric_error_derotated"] > 10 * stats["photometric_error_gt"]
+
+
+def test_incomplete_data_set_is_a_clear_error(generate_cfg, tmp_path):
+    cfg = generate_cfg()
+    generate(cfg)
+    zarr.open_group(str(cfg.out), mode="r+")["done"][0:4] = False
+    with pytest.raises(store.DatasetError, match="incomplete"):
+        NativePairs(cfg.out)
+    with pytest.raises(store.DatasetError, match="does not exist"):
+        NativePairs(tmp_path / "nowhere")
