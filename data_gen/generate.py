@@ -50,18 +50,24 @@ def generate(cfg: DictConfig) -> dict:
     else:
         pool = mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg,))
         results = pool.imap_unordered(generate_in_worker, work)
+    first_chunk = None  # (time, pairs) when the first chunk arrived: the steady rate excludes worker start-up
     try:
         for result in results:
-            store.write_chunk(group, result.records[0].index, result.records)
+            if first_chunk is None:
+                first_chunk = (time.perf_counter(), result.pairs)
             rejected += result.rejected_texture_poor
             horizon += result.rejected_horizon
             skipped.update(result.skipped_files)
-            bar.update(len(result.records))
+            bar.update(result.pairs)
     finally:
         bar.close()
         if pool is not None:
             pool.terminate()
-    elapsed = time.perf_counter() - start_time
+    end_time = time.perf_counter()
+    elapsed = end_time - start_time
+    steady = None
+    if first_chunk is not None and todo > first_chunk[1] and end_time > first_chunk[0]:
+        steady = round((todo - first_chunk[1]) / (end_time - first_chunk[0]), 2)
 
     summary = {
         "out": str(cfg.out),
@@ -70,6 +76,7 @@ def generate(cfg: DictConfig) -> dict:
         "already_done": num_pairs - todo,
         "seconds": round(elapsed, 2),
         "pairs_per_s": round(todo / elapsed, 2) if todo and elapsed > 0 else None,
+        "steady_pairs_per_s": steady,
         "workers": workers,
         "rejected_texture_poor": rejected,
         "rejected_horizon": horizon,

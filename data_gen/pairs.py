@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import torch
 
-from . import kinematics, render
+from . import kinematics, render, store
 from .config import SPLIT_STREAM, intrinsics_of
 from .textures import UnreadableTexture, build_texture_source
 
@@ -34,11 +34,13 @@ class PairRecord:
     mean_gradient: np.ndarray  # (2,) grey levels / px
     texture: str
     seed_key: np.ndarray      # (4,) [seed, split stream, index, attempt]
+    texture_hw: tuple[int, int] = (0, 0)  # size of the placed texture (diagnostics; not stored)
 
 
 @dataclass
 class ChunkResult:
     records: list[PairRecord]
+    pairs: int = 0
     rejected_texture_poor: int = 0
     rejected_horizon: int = 0
     skipped_files: Counter = field(default_factory=Counter)
@@ -116,10 +118,9 @@ class PairGenerator:
         preset = self.preset
         steps1, steps2 = kinematics.render_steps(n_exp, n_int)
         placement = preset.placement
-        box = render.footprint(
-            np.concatenate([poses[steps1], poses[steps2]]), self.K, self.height, self.width,
-            float(placement.max_ray_angle_deg),
-        )
+        render_poses = np.concatenate([poses[steps1], poses[steps2]])
+        plane_H_img = render.plane_H_image(render_poses, self.K)
+        box = render.footprint(render_poses, plane_H_img, self.height, self.width, float(placement.max_ray_angle_deg))
         low, high = placement.texture_px_per_image_px
         density = float(rng.uniform(low, high)) * self.intrinsics.fx
         density = render.fit_density(box, density, int(placement.max_texture_px))
@@ -128,8 +129,8 @@ class PairGenerator:
         image, texture_H_plane = render.place_texture(rng, texture.image, box, density, min_density)
 
         images, counts = [], []
-        for steps in (steps1, steps2):
-            tex_H_img = render.texture_H_image(poses[steps], self.K, texture_H_plane)
+        for steps, rows in ((steps1, slice(0, n_exp)), (steps2, slice(n_exp, 2 * n_exp))):
+            tex_H_img = texture_H_plane @ plane_H_img[rows]
             if preset.blur.adaptive and len(steps) > 2:
                 disp = render.max_displacement_px(tex_H_img[0], tex_H_img[-1], self.height, self.width)
                 keep = render_step_subset(len(steps), disp, float(preset.blur.max_render_spacing_px))
@@ -157,19 +158,25 @@ class PairGenerator:
             mean_gradient=gradients,
             texture=texture.name,
             seed_key=self.seed_key(index, attempt),
+            texture_hw=image.shape,
         )
 
 
-_WORKER: PairGenerator | None = None
+_WORKER: tuple[PairGenerator, object] | None = None
 
 
 def init_worker(cfg) -> None:
-    """Process-pool initializer: one thread per worker, one generator per process."""
+    """Process-pool initializer: one thread per worker, one generator and one open data set per process."""
     global _WORKER
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
-    _WORKER = PairGenerator(cfg)
+    _WORKER = (PairGenerator(cfg), store.open_for_chunks(cfg.out))
 
 
 def generate_in_worker(indices) -> ChunkResult:
-    return _WORKER.generate(indices)
+    """Generate one chunk and write it (compression runs in the workers, in parallel); returns the counts."""
+    generator, group = _WORKER
+    result = generator.generate(indices)
+    store.write_chunk(group, result.records[0].index, result.records)
+    return ChunkResult(records=[], pairs=len(result.records), rejected_texture_poor=result.rejected_texture_poor,
+                       rejected_horizon=result.rejected_horizon, skipped_files=result.skipped_files)

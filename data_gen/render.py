@@ -2,7 +2,7 @@
 
 The texture lies on the plane ``z = 0`` with its columns along world x and its rows along world y:
 texture pixel ``(a, b) = density * (X - X0, Y - Y0)``. A blurry image is the mean of the renders at its
-integration steps; each render samples the texture at ``texture_H_image @ [u, v, 1]``.
+integration steps; each render samples the texture at ``texture_H_plane @ plane_H_image @ [u, v, 1]``.
 """
 
 from __future__ import annotations
@@ -26,16 +26,19 @@ class HorizonInView(ValueError):
     """Some ray of some render meets the plane farther than the allowed angle from the nadir (or never)."""
 
 
-def footprint(poses: np.ndarray, K: np.ndarray, height: int, width: int, max_ray_angle_deg: float) -> np.ndarray:
+def footprint(
+    poses: np.ndarray, plane_H_img: np.ndarray, height: int, width: int, max_ray_angle_deg: float
+) -> np.ndarray:
     """Bounding box ``[X_min, Y_min, X_max, Y_max]`` on the plane of every pixel seen from any of ``poses``.
 
     A homography maps the image rectangle onto a convex quadrilateral, so the corners bound the footprint.
+    ``plane_H_img (M, 3, 3)`` are the poses' :func:`plane_H_image`.
 
     Raises:
         HorizonInView: a corner ray meets the plane more than ``max_ray_angle_deg`` from the nadir, or not at all.
     """
     corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
-    points = np.einsum("mij,cj->mci", plane_H_image(poses, K), corners)
+    points = np.einsum("mij,cj->mci", plane_H_img, corners)
     w = points[..., 2]
     if np.any(w <= 1e-9):
         raise HorizonInView("the horizon is in view")
@@ -91,17 +94,13 @@ def place_texture(
     return texture, texture_H_plane
 
 
-def texture_H_image(poses: np.ndarray, K: np.ndarray, texture_H_plane: np.ndarray) -> np.ndarray:
-    """``(M, 6)`` render poses -> ``(M, 3, 3)`` pixel homographies from image pixels to texture pixels."""
-    return texture_H_plane @ plane_H_image(poses, K)
-
-
 def render_cv2(texture: np.ndarray, tex_H_img: np.ndarray, height: int, width: int) -> np.ndarray:
     """Mean of the renders ``cv2.warpPerspective(texture, tex_H_img[m])``: ``(H, W)`` float32 grey levels."""
     acc = np.zeros((height, width), np.float32)
+    render = np.empty((height, width), np.float32)
     for matrix in tex_H_img:
-        render = cv2.warpPerspective(
-            texture, matrix, (width, height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        cv2.warpPerspective(
+            texture, matrix, (width, height), dst=render, flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_REPLICATE,
         )
         cv2.accumulate(render, acc)

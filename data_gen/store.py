@@ -127,6 +127,11 @@ def create_or_resume(
     return group
 
 
+def open_for_chunks(root: str | Path) -> zarr.Group:
+    """Open an existing data set for :func:`write_chunk` (one writer per chunk, any number of processes)."""
+    return zarr.open_group(str(root), mode="r+")
+
+
 def pending_chunks(group: zarr.Group) -> list[int]:
     """Indices of the chunks whose ``done`` flags are not all set."""
     num_pairs, chunk_size = int(group.attrs["num_pairs"]), int(group.attrs["chunk_size"])

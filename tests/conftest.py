@@ -4,10 +4,10 @@ import os
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
+
+from posenet_lab.configs import compose as compose_config
 
 REPO = Path(__file__).resolve().parents[1]
-CONF = REPO / "conf"
 FIXTURES = Path(os.environ.get("POSENET_FIXTURES", REPO.parent / "shared" / "fixtures" / "posenet_planar"))
 
 
@@ -17,11 +17,6 @@ def planar_fixture_root() -> Path:
     if not (FIXTURES / "train").is_dir():
         pytest.skip(f"PoseNet_Planar fixtures not found at {FIXTURES}")
     return FIXTURES
-
-
-def compose_config(name: str, overrides: list[str]):
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose(config_name=name, overrides=overrides)
 
 
 @pytest.fixture

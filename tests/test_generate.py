@@ -16,7 +16,9 @@ from data_gen.pairs import PairGenerator
 from data_gen.statistics import dataset_statistics
 from posenet_lab.geometry import Intrinsics
 
-from .conftest import REPO, compose_config
+from posenet_lab.configs import compose as compose_config
+
+from .conftest import REPO
 
 
 def read_all(root):

@@ -27,14 +27,19 @@ def dead_leaves(rng: np.random.Generator, height: int, width: int) -> np.ndarray
 
 
 def fractal_noise(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
-    """Sum of bicubically upsampled random grids over octaves, amplitude ~ 1 / frequency^beta."""
+    """Multi-octave value noise, amplitude ~ 1 / frequency^beta, built coarse to fine (each octave upsampled
+    by 2 and refined with fresh noise, so the cost stays near one full-size resize)."""
     beta = rng.uniform(0.2, 0.9)
-    image = np.zeros((height, width), np.float32)
-    cells = 2
-    while cells < max(height, width) / 2:
-        grid = rng.standard_normal((cells * height // max(height, width) + 2, cells + 2)).astype(np.float32)
-        image += cv2.resize(grid, (width, height), interpolation=cv2.INTER_CUBIC) / cells**beta
-        cells *= 2
+    size = max(height, width)
+    shape = (max(2, 2 * height // size + 1), 3)
+    image = rng.standard_normal(shape).astype(np.float32)
+    amplitude = 1.0
+    while shape[1] < size:
+        shape = (2 * shape[0], 2 * shape[1])
+        amplitude /= 2**beta
+        image = cv2.resize(image, shape[::-1], interpolation=cv2.INTER_LINEAR)
+        image += amplitude * rng.standard_normal(shape).astype(np.float32)
+    image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
     image -= image.min()
     return 255.0 * image / max(float(image.max()), 1e-6)
 
@@ -71,7 +76,7 @@ def gratings(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
         period = rng.uniform(6, 80)
         phase = rng.uniform(0, 2 * np.pi)
         image += np.sin(2 * np.pi * (np.cos(angle) * xx + np.sin(angle) * yy) / period + phase)
-    image = image * (0.25 + fractal_noise(rng, height, width) / 255.0) + 0.02 * fractal_noise(rng, height, width)
+    image = image * (0.25 + fractal_noise(rng, height, width) / 255.0)
     image -= image.min()
     return 255.0 * image / max(float(image.max()), 1e-6)
 
