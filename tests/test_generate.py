@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 import zarr
 from PIL import Image
 
@@ -145,13 +146,9 @@ def test_texture_folder_without_readable_image_fails_early(generate_cfg, tmp_pat
 
 def test_texture_poor_pairs_are_rejected_and_counted(generate_cfg):
     summary = generate(generate_cfg("data_gen.rejection.min_mean_gradient=3.0", "data_gen.rejection.max_attempts=200"))
-    gradients = read_all_gradients(summary["out"])
+    gradients = zarr.open_group(summary["out"], mode="r")["mean_gradient"][:]
     assert summary["rejected_texture_poor"] > 0
     assert gradients.min() >= 3.0
-
-
-def read_all_gradients(root):
-    return zarr.open_group(str(root), mode="r")["mean_gradient"][:]
 
 
 def test_torch_renderer_matches_cv2_within_one_grey_level(generate_cfg, tmp_path):
@@ -162,6 +159,15 @@ def test_torch_renderer_matches_cv2_within_one_grey_level(generate_cfg, tmp_path
         for x, y in ((ra.img1, rb.img1), (ra.img2, rb.img2)):
             diff = np.abs(x.astype(int) - y.astype(int))
             assert diff.max() <= 1, diff.max()
+
+
+@pytest.mark.gpu
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_torch_renderer_on_cuda_matches_cv2(generate_cfg):
+    a = PairGenerator(generate_cfg("num_pairs=2")).generate(range(2)).records
+    b = PairGenerator(generate_cfg("num_pairs=2", "renderer=torch", "device=cuda")).generate(range(2)).records
+    for ra, rb in zip(a, b):
+        assert np.abs(ra.img1.astype(int) - rb.img1.astype(int)).max() <= 1
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
