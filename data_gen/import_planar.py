@@ -27,7 +27,9 @@ def import_planar(cfg: DictConfig) -> Path:
             f"{pairs.bases[0]}-img_1.png is {first.shape[1]}x{first.shape[0]} but intrinsics are for "
             f"{intrinsics.width}x{intrinsics.height}; set intrinsics.width/height (and fx, fy, cx, cy)"
         )
-    config = {"imported_from": str(Path(cfg.root).resolve()), "pairs": [str(b) for b in pairs.bases]}
+    names = [str(b.relative_to(pairs.root)) for b in pairs.bases]
+    config = {"imported_from": str(Path(cfg.root).resolve()), "num_pairs": len(names),
+              "names_digest": store.config_digest({"names": names})}
     digest = store.config_digest(config)
     chunk = int(cfg.chunk_size)
     group = store.create_or_resume(
