@@ -265,3 +265,31 @@ def test_incomplete_data_set_is_a_clear_error(generate_cfg, tmp_path):
         NativePairs(cfg.out)
     with pytest.raises(store.DatasetError, match="does not exist"):
         NativePairs(tmp_path / "nowhere")
+
+
+def test_really_killed_process_resumes_with_every_sample_once(generate_cfg, tmp_path):
+    """SIGKILL a command-line run mid-way, start the same command again, compare with an uninterrupted run."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "killed"
+    command = [sys.executable, "-m", "data_gen.generate", "data_gen=quick", "num_pairs=40", "chunk_size=4",
+               "workers=1", "progress=false", f"out={out}", f"hydra.run.dir={tmp_path / 'hydra'}"]
+    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        time.sleep(0.2)
+        if (out / "zarr.json").exists() and zarr.open_group(str(out), mode="r")["done"][:].sum() >= 8:
+            break
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    done_before = int(zarr.open_group(str(out), mode="r")["done"][:].sum())
+    assert 8 <= done_before < 40
+    resumed = run_module(*command[2:])
+    assert f"{40 - done_before} generated now" in resumed.stdout
+    reference = tmp_path / "reference"
+    generate(generate_cfg("data_gen=quick", "num_pairs=40", out=reference))
+    a, b = read_all(reference), read_all(out)
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
