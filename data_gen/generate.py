@@ -51,6 +51,7 @@ def generate(cfg: DictConfig) -> dict:
         pool = mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg,))
         results = pool.imap_unordered(generate_in_worker, work)
     first_chunk = None  # (time, pairs) when the first chunk arrived: the steady rate excludes worker start-up
+    finished = False
     try:
         for result in results:
             if first_chunk is None:
@@ -59,10 +60,15 @@ def generate(cfg: DictConfig) -> dict:
             horizon += result.rejected_horizon
             skipped.update(result.skipped_files)
             bar.update(result.pairs)
+        finished = True
     finally:
         bar.close()
         if pool is not None:
-            pool.terminate()
+            if finished:
+                pool.close()
+            else:
+                pool.terminate()
+            pool.join()
     end_time = time.perf_counter()
     elapsed = end_time - start_time
     steady = None

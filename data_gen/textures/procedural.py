@@ -69,13 +69,17 @@ def shapes(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
 def gratings(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Superposed sinusoidal gratings of random period, direction and phase, modulated by fractal noise so that
     the pattern never repeats exactly (a periodic plane has no unique motion)."""
-    yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
+    x = np.arange(width, dtype=np.float32)
+    y = np.arange(height, dtype=np.float32)
     image = np.zeros((height, width), np.float32)
     for _ in range(int(rng.integers(2, 5))):
         angle = rng.uniform(0, np.pi)
         period = rng.uniform(6, 80)
         phase = rng.uniform(0, 2 * np.pi)
-        image += np.sin(2 * np.pi * (np.cos(angle) * xx + np.sin(angle) * yy) / period + phase)
+        # sin(a x + b y + phase) as a sum of outer products of 1-D sines and cosines (no full-grid sin).
+        ax = 2 * np.pi * np.cos(angle) * x / period
+        by = 2 * np.pi * np.sin(angle) * y / period + phase
+        image += np.outer(np.cos(by), np.sin(ax)) + np.outer(np.sin(by), np.cos(ax))
     image = image * (0.25 + fractal_noise(rng, height, width) / 255.0)
     image -= image.min()
     return 255.0 * image / max(float(image.max()), 1e-6)

@@ -7,6 +7,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
@@ -66,12 +67,13 @@ def load_grey(path: str | os.PathLike, min_size: int = 0) -> np.ndarray:
 
 
 def _augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
-    """Random quarter turn, mirror and gamma: the same photograph seen as many distinct planes."""
+    """Random quarter turn, mirror and gamma of a uint8 photograph: one photograph, many distinct planes."""
     image = np.rot90(image, int(rng.integers(4)))
     if rng.random() < 0.5:
         image = image[:, ::-1]
     gamma = rng.uniform(0.7, 1.4)
-    return np.ascontiguousarray(255.0 * (image / 255.0) ** gamma, dtype=np.float32)
+    lut = (255.0 * (np.arange(256) / 255.0) ** gamma).astype(np.float32)
+    return cv2.LUT(np.ascontiguousarray(image), lut)
 
 
 @dataclass
@@ -96,7 +98,8 @@ class EmbeddedTextures:
             data_dir = Path(skimage.__file__).parent / "data"
             for name in SKIMAGE_PHOTOS:
                 if (data_dir / name).exists():
-                    self._photos.append((f"skimage:{name}", load_grey(data_dir / name)))
+                    grey = np.rint(load_grey(data_dir / name)).astype(np.uint8)
+                    self._photos.append((f"skimage:{name}", grey))
         return self._photos
 
     def draw(self, rng: np.random.Generator, index: int, attempt: int, hw: tuple[int, int]) -> Texture:
