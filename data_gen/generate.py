@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from . import store
 from .config import identity, intrinsics_of, validate
-from .pairs import PairGenerator, generate_in_worker, init_worker
+from .pairs import generate_in_worker, init_worker
 from .textures import build_texture_source
 
 log = logging.getLogger(__name__)
