@@ -28,7 +28,7 @@ def generate(cfg: DictConfig) -> dict:
     """Validate ``cfg``, then generate (or finish) the data set at ``cfg.out``; returns the run's summary."""
     num_pairs = validate(cfg)
     intrinsics = intrinsics_of(cfg.data_gen)
-    build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
+    textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
     config, config_hash = identity(cfg, num_pairs)
     chunk_size = int(cfg.chunk_size)
     group = store.create_or_resume(
@@ -44,11 +44,11 @@ def generate(cfg: DictConfig) -> dict:
     start_time = time.perf_counter()
     bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)
     if workers == 1:
-        init_worker(cfg)
+        init_worker(cfg, textures)
         results = map(generate_in_worker, work)
         pool = None
     else:
-        pool = mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg,))
+        pool = mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg, textures))
         results = pool.imap_unordered(generate_in_worker, work)
     first_chunk = None  # (time, pairs) when the first chunk arrived: the steady rate excludes worker start-up
     finished = False

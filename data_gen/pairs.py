@@ -63,14 +63,15 @@ def render_step_subset(num_steps: int, max_disp_px: float, spacing_px: float) ->
 class PairGenerator:
     """Everything a worker needs to turn sample indices into :class:`PairRecord` s."""
 
-    def __init__(self, cfg):
+    def __init__(self, cfg, textures=None):
+        """``textures``: an already built texture source (saves re-scanning a folder); built from ``cfg`` if None."""
         self.cfg = cfg
         self.preset = cfg.data_gen
         self.intrinsics = intrinsics_of(self.preset)
         self.K = self.intrinsics.matrix().numpy()
         self.height, self.width = self.intrinsics.height, self.intrinsics.width
         self.stream = SPLIT_STREAM[cfg.split]
-        self.textures = build_texture_source(cfg.textures, int(cfg.seed))
+        self.textures = textures if textures is not None else build_texture_source(cfg.textures, int(cfg.seed))
 
     def seed_key(self, index: int, attempt: int) -> np.ndarray:
         return np.array([int(self.cfg.seed), self.stream, index, attempt], dtype=np.int64)
@@ -165,12 +166,12 @@ class PairGenerator:
 _WORKER: tuple[PairGenerator, object] | None = None
 
 
-def init_worker(cfg) -> None:
+def init_worker(cfg, textures=None) -> None:
     """Process-pool initializer: one thread per worker, one generator and one open data set per process."""
     global _WORKER
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
-    _WORKER = (PairGenerator(cfg), store.open_for_chunks(cfg.out))
+    _WORKER = (PairGenerator(cfg, textures), store.open_for_chunks(cfg.out))
 
 
 def generate_in_worker(indices) -> ChunkResult:
