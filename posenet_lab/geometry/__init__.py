@@ -3,7 +3,7 @@
 Used by the data generator, the networks, the losses and the evaluation alike.
 """
 
-from .camera import IMAGE_HEIGHT, IMAGE_WIDTH, Intrinsics, pixel_homography
+from .camera import IMAGE_HEIGHT, IMAGE_WIDTH, Intrinsics, intrinsics_at_stride, pixel_homography
 from .homography import (
     camera_H_plane,
     compose_translation,
@@ -35,6 +35,7 @@ __all__ = [
     "IMAGE_HEIGHT",
     "IMAGE_WIDTH",
     "Intrinsics",
+    "intrinsics_at_stride",
     "camera_H_plane",
     "compose_translation",
     "euler_rates_from_body_rates",

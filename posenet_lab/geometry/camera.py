@@ -66,3 +66,22 @@ def pixel_homography(norm_H: Tensor, K_dst: Tensor, K_src: Tensor | None = None)
     """
     K_src = K_dst if K_src is None else K_src
     return K_dst.to(norm_H) @ norm_H @ inverse_3x3(K_src.to(norm_H))
+
+
+def intrinsics_at_stride(K: Tensor, stride: int) -> Tensor:
+    """Intrinsics of a feature map made by padded convolutions with a total ``stride``.
+
+    A convolution with odd kernel ``k``, padding ``(k - 1) // 2`` and stride ``s`` centres output pixel ``j`` on
+    input pixel ``s * j``, so the feature map's camera matrix is ``diag(1/s, 1/s, 1) @ K``.
+
+    Args:
+        K: ``(..., 3, 3)`` intrinsics of the full-resolution image.
+        stride: total stride of the feature map (a positive integer).
+
+    Returns:
+        ``(..., 3, 3)`` intrinsics of the feature map.
+    """
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"stride must be a positive integer, got {stride}")
+    scale = torch.tensor([1.0 / stride, 1.0 / stride, 1.0], dtype=K.dtype, device=K.device)
+    return scale[:, None] * K

@@ -1,0 +1,16 @@
+# Paper Table I row 6: 3 blocks, 5 conv / 7,5 / 4,2 (the paper's best plain cascade).
+# Widths 16, 32, 64, 128, 256 as the published code.
+_target_: posenet_lab.models.PoseNet
+_convert_: all
+name: table1_row6
+image_size: [224, 320]
+downsample: bilinear
+share: none
+extractor: null
+intrinsics: null
+blocks:
+  - kind: conv
+    channels: [16, 32, 64, 128, 256]
+    kernels: [7, 5, 3, 3, 3]
+    strides: [4, 2, 2, 2, 2]
+    repeat: 3

@@ -1,0 +1,16 @@
+# Paper Table I row 7: 4 blocks, 3 conv / 7,5 / 4,4.
+# The paper gives no widths: 32, 96, 256 reproduce 1.421M.
+_target_: posenet_lab.models.PoseNet
+_convert_: all
+name: table1_row7
+image_size: [224, 320]
+downsample: bilinear
+share: none
+extractor: null
+intrinsics: null
+blocks:
+  - kind: conv
+    channels: [32, 96, 256]
+    kernels: [7, 5, 3]
+    strides: [4, 4, 2]
+    repeat: 4

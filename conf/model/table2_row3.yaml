@@ -1,0 +1,14 @@
+# Paper Table II row 3: 3 pyramid levels, 4/7,5/2,2; 4/7,5/4,2; 4/7,5/4,4.
+# Widths 32, 64, 128, 256 as the published code.
+_target_: posenet_lab.models.PoseNet
+_convert_: all
+name: table2_row3
+image_size: [224, 320]
+downsample: bilinear  # or avgpool (the paper's "(p)" versions)
+share: none
+extractor: null
+intrinsics: null
+blocks:
+  - {kind: conv, scale: 4, channels: [32, 64, 128, 256], kernels: [7, 5, 3, 3], strides: [2, 2, 2, 2]}
+  - {kind: conv, scale: 2, channels: [32, 64, 128, 256], kernels: [7, 5, 3, 3], strides: [4, 2, 2, 2]}
+  - {kind: conv, scale: 1, channels: [32, 64, 128, 256], kernels: [7, 5, 3, 3], strides: [4, 4, 2, 2]}

@@ -1,0 +1,248 @@
+"""The cascaded ICSTN pose network (paper section III): plain, image-pyramid and feature-pyramid variants.
+
+Input ``img1, img2 (B, 1, H, W)`` in [0, 1] and ``pose (B, 8)`` homo8 (``CONVENTIONS.md``): camera 1's tilt, the
+relative rotation ``cam2_R_cam1`` and the initial translation ``t_cam2`` (zeros, or a prior). Block ``k`` sees
+image 1 beside image 2 warped into camera 1 by ``cam2_R_cam1 + t nᵀ`` with the translation so far (for
+``k = 1`` that is the derotation, plus the prior), at its pyramid scale, and predicts an increment in camera 1's
+(derotated) frame that :func:`~posenet_lab.geometry.compose_translation` adds to ``t``.
+
+Image 2 is always warped from the original image with the whole homography (one bilinear interpolation, the
+validity mask exact); a pyramid block downsamples the warped pair. With a feature pyramid extractor the features
+of the derotated image 2 are warped at their own resolution instead, by the homography that remains after the
+derotation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+
+from posenet_lab.geometry import (
+    compose_translation,
+    homography_from_rtn,
+    intrinsics_at_stride,
+    inverse_3x3,
+    pixel_homography,
+    rtn_from_homo8,
+    warp_by_homography,
+)
+
+from .block import PoseBlock, build_block
+from .cascade_io import CascadeOutput, check_pair, default_intrinsics, full_precision
+from .errors import ModelConfigError
+from .layers import init_paper_weights
+from .pyramid import DOWNSAMPLING, FeaturePyramid, check_scale, downsample
+from .receptive_field import path_output_hw, receptive_field
+
+SHARING = ("none", "conv", "fc", "all")
+
+
+def expand_blocks(blocks: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Block configs with ``repeat: n`` written out ``n`` times."""
+    if not blocks:
+        raise ModelConfigError("model.blocks must list at least one block")
+    expanded = []
+    for i, spec in enumerate(blocks):
+        spec = dict(spec)
+        repeat = spec.pop("repeat", 1)
+        if int(repeat) < 1:
+            raise ModelConfigError(f"model.blocks[{i}].repeat={repeat} must be at least 1")
+        expanded += [dict(spec) for _ in range(int(repeat))]
+    return expanded
+
+
+def _signature(module: nn.Module) -> list:
+    path = getattr(module, "path", None)
+    return [type(module).__name__, path, [(n, tuple(p.shape)) for n, p in module.named_parameters()]]
+
+
+def share_weights(blocks: nn.ModuleList, share: str) -> None:
+    """Let every block use block 1's convolutions (``conv``), fully connected layer (``fc``) or both (``all``)."""
+    if share not in SHARING:
+        raise ModelConfigError(f"model.share={share!r} is unknown; expected one of {SHARING}")
+    parts = {"none": (), "conv": ("body",), "fc": ("head",), "all": ("body", "head")}[share]
+    for part in parts:
+        first = getattr(blocks[0], part)
+        for k, block in enumerate(blocks[1:], start=2):
+            if _signature(getattr(block, part)) != _signature(first):
+                what = "convolution layers" if part == "body" else "fully connected layer"
+                raise ModelConfigError(
+                    f"model.share={share}: block {k}'s {what} {_signature(getattr(block, part))[1:]} do not match "
+                    f"block 1's {_signature(first)[1:]}; shared weights need identical shapes"
+                )
+            setattr(block, part, first)
+
+
+class PoseNet(nn.Module):
+    """Cascade of network blocks predicting the distance-scaled translation ``t_cam2``.
+
+    Args:
+        blocks: block configs (see :mod:`posenet_lab.models.block`), each optionally with ``repeat``, ``scale``
+            (image pyramid: the block sees the pair at ``1/scale`` resolution) or ``level`` (feature pyramid:
+            the block sees the extractor's features after that many layers).
+        image_size: ``[H, W]`` the model is built for.
+        downsample: ``bilinear`` or ``avgpool`` (image pyramids).
+        share: ``none``, ``conv``, ``fc`` or ``all``: weights shared between blocks.
+        extractor: ``{channels, kernels, strides}`` of a feature pyramid extractor, or ``None``.
+        intrinsics: ``{fx, fy, cx, cy}``; default the 90° camera of ``image_size``.
+        name: the config's name, for messages and summaries.
+    """
+
+    output_names = ("t",)
+
+    def __init__(
+        self,
+        blocks: Sequence[Mapping[str, Any]],
+        image_size: Sequence[int] = (224, 320),
+        downsample: str = "bilinear",
+        share: str = "none",
+        extractor: Mapping[str, Any] | None = None,
+        intrinsics: Mapping[str, float] | None = None,
+        name: str = "posenet",
+    ) -> None:
+        super().__init__()
+        if len(image_size) != 2 or min(int(s) for s in image_size) < 8:
+            raise ModelConfigError(f"model.image_size must be [H, W] of at least 8 pixels, got {list(image_size)}")
+        if downsample not in DOWNSAMPLING:
+            raise ModelConfigError(f"model.downsample={downsample!r} is unknown; expected one of {DOWNSAMPLING}")
+        self.name = name
+        self.image_hw = (int(image_size[0]), int(image_size[1]))
+        self.downsample_mode = downsample
+        self.share = share
+        camera = default_intrinsics(self.image_hw, dict(intrinsics) if intrinsics else None)
+        self.register_buffer("K", camera.matrix(torch.float32), persistent=False)
+
+        specs = expand_blocks(blocks)
+        self.extractor = None
+        if extractor is not None:
+            extractor = dict(extractor)
+            try:
+                self.extractor = FeaturePyramid(**extractor)
+            except TypeError as error:
+                raise ModelConfigError(f"model.extractor: {error}") from None
+        self.scales: list[int] = []
+        self.levels: list[int] = []
+        built = []
+        for k, spec in enumerate(specs):
+            where = f"model.blocks[{k}]"
+            if self.extractor is None:
+                if "level" in spec:
+                    raise ModelConfigError(f"{where}.level needs model.extractor (a feature pyramid)")
+                scale = int(spec.get("scale", 1))
+                check_scale(scale, self.image_hw, where)
+                in_channels, in_hw = 2, (self.image_hw[0] // scale, self.image_hw[1] // scale)
+                self.scales.append(scale)
+            else:
+                if "scale" in spec:
+                    raise ModelConfigError(f"{where}.scale is for image pyramids; with an extractor use level")
+                level = int(spec.get("level", self.extractor.num_levels))
+                if not 1 <= level <= self.extractor.num_levels:
+                    raise ModelConfigError(
+                        f"{where}.level={level} must be between 1 and the extractor's {self.extractor.num_levels}"
+                    )
+                in_channels = 2 * self.extractor.channels[level - 1]
+                in_hw = path_output_hw(self.extractor.path[:level], *self.image_hw)
+                self.levels.append(level)
+            block = build_block(spec, in_channels, in_hw, 3, where)
+            if min(block.feature_shape[1:]) < 1:
+                raise ModelConfigError(f"{where} downsamples {in_hw} to nothing: {block.feature_shape}")
+            built.append(block)
+        self.blocks = nn.ModuleList(built)
+        init_paper_weights(self)
+        share_weights(self.blocks, share)
+
+    # ----------------------------------------------------------------------------------------------------------
+    # Description (summaries, tests)
+
+    def receptive_fields(self) -> list[list[int]]:
+        """Per block ``[rf, scale]``: receptive field in pixels of the block's input and its pyramid scale (the
+        paper's ``rf x scale``); feature-pyramid blocks count from the full-resolution image (scale 1)."""
+        if self.extractor is None:
+            return [[receptive_field(b.path), s] for b, s in zip(self.blocks, self.scales)]
+        return [[receptive_field(self.extractor.path[:lv] + b.path), 1] for b, lv in zip(self.blocks, self.levels)]
+
+    def block_convs(self) -> list[int]:
+        """Convolution layers per block (the extractor's are not included)."""
+        return [b.num_convs for b in self.blocks]
+
+    def block_output_shapes(self) -> list[tuple[int, int, int]]:
+        """``(C, h, w)`` of each block's last feature map, before its head."""
+        return [b.feature_shape for b in self.blocks]
+
+    # ----------------------------------------------------------------------------------------------------------
+    # Forward
+
+    def forward(self, img1: Tensor, img2: Tensor, pose: Tensor) -> Tensor:
+        """``img1, img2 (B, 1, H, W), pose (B, 8) -> t (B, 3)``: the refined distance-scaled translation."""
+        return self.cascade(img1, img2, pose, return_warps=False).t_cam2[-1]
+
+    def cascade(self, img1: Tensor, img2: Tensor, pose: Tensor, return_warps: bool = True) -> CascadeOutput:
+        """Run every block; with ``return_warps`` also give image 2 warped by each stage's translation."""
+        check_pair(img1, img2, pose, self.image_hw, self.name)
+        with full_precision(img1):
+            cam2_R_cam1, t_cam2, n_cam1 = rtn_from_homo8(pose.float())
+        if self.extractor is None:
+            return self._image_cascade(img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps)
+        return self._feature_cascade(img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps)
+
+    def _warp_image2(self, img2: Tensor, cam2_R_cam1: Tensor, t_cam2: Tensor, n_cam1: Tensor):
+        with full_precision(img2):
+            cam2_Hpix_cam1 = pixel_homography(homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1), self.K)
+            return warp_by_homography(img2, cam2_Hpix_cam1)
+
+    def _increment(self, block: PoseBlock, x: Tensor) -> Tensor:
+        return block(x).float()
+
+    def _image_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
+        out = CascadeOutput(t_cam2=[])
+        img1_levels: dict[int, Tensor] = {}
+        for k, (block, scale) in enumerate(zip(self.blocks, self.scales)):
+            warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+            if return_warps:
+                out.img2_warped.append(warped)
+                out.valid.append(valid)
+            if scale not in img1_levels:
+                img1_levels[scale] = downsample(img1, scale, self.downsample_mode)
+            x = torch.cat([img1_levels[scale], downsample(warped, scale, self.downsample_mode)], dim=1)
+            increment_cam1 = self._increment(block, x)
+            with full_precision(x):
+                t_cam2 = compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+            out.t_cam2.append(t_cam2)
+        if return_warps:
+            warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+            out.img2_warped.append(warped)
+            out.valid.append(valid)
+        return out
+
+    def _feature_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
+        out = CascadeOutput(t_cam2=[])
+        derotated, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+        if return_warps:
+            out.img2_warped.append(derotated)
+            out.valid.append(valid)
+        features1 = self.extractor(img1)
+        features2 = self.extractor(derotated)
+        with full_precision(img1):
+            cam2_H_derotated = homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
+            derotated_H_cam2 = inverse_3x3(cam2_H_derotated)
+        for k, (block, level) in enumerate(zip(self.blocks, self.levels)):
+            f2 = features2[level - 1]
+            if k > 0:
+                with full_precision(f2):
+                    # The homography that remains after the derotation: derotated <- camera 1.
+                    remaining = derotated_H_cam2 @ homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
+                    K_level = intrinsics_at_stride(self.K, self.extractor.strides_to(level))
+                    f2, _ = warp_by_homography(f2, pixel_homography(remaining, K_level))
+            x = torch.cat([features1[level - 1], f2], dim=1)
+            increment_cam1 = self._increment(block, x)
+            with full_precision(x):
+                t_cam2 = compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+            out.t_cam2.append(t_cam2)
+            if return_warps:
+                warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+                out.img2_warped.append(warped)
+                out.valid.append(valid)
+        return out
