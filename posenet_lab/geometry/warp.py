@@ -37,8 +37,13 @@ def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
 
 
 def warp_by_homography(
-    src: Tensor, src_H_dst: Tensor, out_hw: tuple[int, int] | None = None, eps: float = 1e-8
-) -> tuple[Tensor, Tensor]:
+    src: Tensor,
+    src_H_dst: Tensor,
+    out_hw: tuple[int, int] | None = None,
+    eps: float = 1e-8,
+    dst_pixels: Tensor | None = None,
+    with_valid: bool = True,
+) -> tuple[Tensor, Tensor | None]:
     """Resample ``src`` into the destination frame: output pixel ``p`` takes ``src`` at ``src_H_dst @ p``.
 
     Bilinear, ``align_corners=True``, zeros outside. For an image pair, ``src`` is image 2 and ``src_H_dst``
@@ -48,6 +53,8 @@ def warp_by_homography(
         src: ``(B, C, H_src, W_src)`` images or feature maps (``src.expand(B, ...)`` one image for many warps).
         src_H_dst: ``(B, 3, 3)`` pixel homography from destination pixels to source pixels.
         out_hw: destination size ``(H, W)``; defaults to the source size.
+        dst_pixels: ``pixel_grid(H, W)`` of the destination, when the caller keeps one (saves rebuilding it).
+        with_valid: compute the validity mask (``None`` is returned in its place otherwise).
 
     Returns:
         ``warped (B, C, H, W)`` and ``valid (B, 1, H, W)``: 1 where the sample point lies in front of the camera
@@ -59,17 +66,26 @@ def warp_by_homography(
         raise ValueError(f"src_H_dst must have shape (B, 3, 3), got {tuple(src_H_dst.shape)}")
     height_src, width_src = src.shape[-2:]
     height, width = out_hw if out_hw is not None else (height_src, width_src)
-    torch._check(src.shape[0] == src_H_dst.shape[0], lambda: "src and src_H_dst must have the same batch size")
-    xyw = transform_pixels(src_H_dst.to(src.dtype), height, width)
-    w = xyw[..., 2]
-    in_front = w > eps
-    w_safe = torch.where(in_front, w, torch.ones_like(w))
-    x = xyw[..., 0] / w_safe
-    y = xyw[..., 1] / w_safe
-    inside = in_front & (x >= 0) & (x <= width_src - 1) & (y >= 0) & (y <= height_src - 1)
-    grid = torch.stack([2.0 * x / (width_src - 1) - 1.0, 2.0 * y / (height_src - 1) - 1.0], dim=-1)
-    grid = torch.where(in_front.unsqueeze(-1), grid, torch.full_like(grid, -2.0))
+    if not torch.jit.is_tracing():  # sizes are tensors in a TorchScript trace
+        torch._check(src.shape[0] == src_H_dst.shape[0], lambda: "src and src_H_dst must have the same batch size")
+    if dst_pixels is None:
+        dst_pixels = pixel_grid(height, width, dtype=src.dtype, device=src.device)
+    # Fold grid_sample's normalisation (column u -> 2 u / (W - 1) - 1) into the homography: one batched product
+    # gives the sampling grid up to the perspective division.
+    to_grid = torch.tensor(
+        [[2.0 / (width_src - 1), 0.0, -1.0], [0.0, 2.0 / (height_src - 1), -1.0], [0.0, 0.0, 1.0]],
+        dtype=src.dtype,
+        device=src.device,
+    )
+    grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
+    points = dst_pixels.to(src.dtype) @ grid_H_dst.transpose(-1, -2)
+    w = points[..., 2:]
+    # Behind the camera (w <= eps) the division by eps throws the sample far outside, where it reads zeros.
+    grid = (points[..., :2] / w.clamp_min(eps)).reshape(src.shape[0], height, width, 2)
     warped = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+    if not with_valid:
+        return warped, None
+    inside = (grid.abs().amax(dim=-1) <= 1.0) & (w.reshape(src.shape[0], height, width) > eps)
     return warped, inside.unsqueeze(1).to(src.dtype)
 
 

@@ -25,6 +25,7 @@ from posenet_lab.geometry import (
     homography_from_rtn,
     intrinsics_at_stride,
     inverse_3x3,
+    pixel_grid,
     pixel_homography,
     rtn_from_homo8,
     warp_by_homography,
@@ -114,6 +115,7 @@ class PoseNet(nn.Module):
         self.share = share
         camera = default_intrinsics(self.image_hw, dict(intrinsics) if intrinsics else None)
         self.register_buffer("K", camera.matrix(torch.float32), persistent=False)
+        self.register_buffer("pixels", pixel_grid(*self.image_hw), persistent=False)
 
         specs = expand_blocks(blocks)
         self.extractor = None
@@ -151,6 +153,10 @@ class PoseNet(nn.Module):
                 raise ModelConfigError(f"{where} downsamples {in_hw} to nothing: {block.feature_shape}")
             built.append(block)
         self.blocks = nn.ModuleList(built)
+        if self.extractor is not None:
+            for level in sorted(set(self.levels)):
+                hw = path_output_hw(self.extractor.path[:level], *self.image_hw)
+                self.register_buffer(f"pixels_level{level}", pixel_grid(*hw), persistent=False)
         init_paper_weights(self)
         share_weights(self.blocks, share)
 
@@ -188,10 +194,10 @@ class PoseNet(nn.Module):
             return self._image_cascade(img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps)
         return self._feature_cascade(img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps)
 
-    def _warp_image2(self, img2: Tensor, cam2_R_cam1: Tensor, t_cam2: Tensor, n_cam1: Tensor):
+    def _warp_image2(self, img2, cam2_R_cam1, t_cam2, n_cam1, with_valid: bool = True):
         with full_precision(img2):
             cam2_Hpix_cam1 = pixel_homography(homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1), self.K)
-            return warp_by_homography(img2, cam2_Hpix_cam1)
+            return warp_by_homography(img2, cam2_Hpix_cam1, dst_pixels=self.pixels, with_valid=with_valid)
 
     def _increment(self, block: PoseBlock, x: Tensor) -> Tensor:
         return block(x).float()
@@ -200,7 +206,7 @@ class PoseNet(nn.Module):
         out = CascadeOutput(t_cam2=[])
         img1_levels: dict[int, Tensor] = {}
         for k, (block, scale) in enumerate(zip(self.blocks, self.scales)):
-            warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+            warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1, with_valid=return_warps)
             if return_warps:
                 out.img2_warped.append(warped)
                 out.valid.append(valid)
@@ -219,7 +225,7 @@ class PoseNet(nn.Module):
 
     def _feature_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
         out = CascadeOutput(t_cam2=[])
-        derotated, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
+        derotated, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1, with_valid=return_warps)
         if return_warps:
             out.img2_warped.append(derotated)
             out.valid.append(valid)
@@ -235,7 +241,12 @@ class PoseNet(nn.Module):
                     # The homography that remains after the derotation: derotated <- camera 1.
                     remaining = derotated_H_cam2 @ homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
                     K_level = intrinsics_at_stride(self.K, self.extractor.strides_to(level))
-                    f2, _ = warp_by_homography(f2, pixel_homography(remaining, K_level))
+                    f2, _ = warp_by_homography(
+                        f2,
+                        pixel_homography(remaining, K_level),
+                        dst_pixels=getattr(self, f"pixels_level{level}"),
+                        with_valid=False,
+                    )
             x = torch.cat([features1[level - 1], f2], dim=1)
             increment_cam1 = self._increment(block, x)
             with full_precision(x):

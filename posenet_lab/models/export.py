@@ -1,0 +1,107 @@
+"""Deployable forms of a network: ONNX (verified with ONNX Runtime), ``torch.export`` programs, TorchScript traces.
+
+Every form has the I/O ``img1 (B, 1, H, W), img2 (B, 1, H, W), pose (B, 8) -> t (B, 3)`` (``tilt (B, 2)`` for a
+:class:`~posenet_lab.models.TiltNet`) with a dynamic batch ``B``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+INPUT_NAMES = ("img1", "img2", "pose")
+ONNX_OPSET = 18
+
+
+def example_inputs(model: nn.Module, batch: int = 2, seed: int = 0) -> tuple[Tensor, Tensor, Tensor]:
+    """Random images in [0, 1] and a plausible homo8 (tilts and rotations of a few degrees, zero translation)."""
+    generator = torch.Generator().manual_seed(seed)
+    height, width = model.image_hw
+    img1 = torch.rand(batch, 1, height, width, generator=generator)
+    img2 = torch.rand(batch, 1, height, width, generator=generator)
+    pose = torch.zeros(batch, 8)
+    pose[:, :5] = (torch.rand(batch, 5, generator=generator) - 0.5) * 0.3
+    return img1, img2, pose
+
+
+def _dynamic_batch() -> dict:
+    batch = torch.export.Dim("batch", min=1, max=4096)
+    return {"img1": {0: batch}, "img2": {0: batch}, "pose": {0: batch}}
+
+
+def export_program(model: nn.Module, path: str | Path) -> torch.export.ExportedProgram:
+    """``torch.export`` the model with a dynamic batch and save the program (``.pt2``)."""
+    model = model.eval()
+    program = torch.export.export(model, example_inputs(model), dynamic_shapes=_dynamic_batch())
+    torch.export.save(program, str(path))
+    return program
+
+
+def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET) -> Path:
+    """Export to ONNX (``GridSample`` needs opset >= 16) with a dynamic batch; returns the path."""
+    model = model.eval()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        program = torch.onnx.export(
+            model,
+            example_inputs(model),
+            dynamo=True,
+            input_names=list(INPUT_NAMES),
+            output_names=list(model.output_names),
+            dynamic_shapes=_dynamic_batch(),
+            opset_version=opset,
+            verbose=False,
+        )
+    program.save(str(path))
+    return Path(path)
+
+
+def export_torchscript(model: nn.Module, path: str | Path) -> torch.jit.ScriptModule:
+    """A TorchScript trace for LibTorch users (as the paper deployed its networks); the batch stays dynamic."""
+    model = model.eval()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        traced = torch.jit.trace(model, example_inputs(model), check_trace=False)
+    traced.save(str(path))
+    return traced
+
+
+def onnx_session(path: str | Path, threads: int | None = None):
+    """An ONNX Runtime CPU session for an exported file."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    if threads is not None:
+        options.intra_op_num_threads = threads
+    return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+
+def run_onnx(session, img1: Tensor, img2: Tensor, pose: Tensor) -> np.ndarray:
+    feeds = {name: x.detach().cpu().numpy().astype(np.float32) for name, x in zip(INPUT_NAMES, (img1, img2, pose))}
+    return session.run(None, feeds)[0]
+
+
+def max_difference(model: nn.Module, forms: dict[str, object], batch: int = 3, seed: int = 1) -> dict[str, float]:
+    """Largest absolute difference between the eager model and each exported form on a fresh batch.
+
+    ``forms`` maps a name to an ONNX Runtime session, an ``ExportedProgram`` or a TorchScript module.
+    """
+    inputs = example_inputs(model, batch=batch, seed=seed)
+    with torch.no_grad():
+        reference = model.eval()(*inputs).numpy()
+        differences = {}
+        for name, form in forms.items():
+            if isinstance(form, torch.export.ExportedProgram):
+                output = form.module()(*inputs).numpy()
+            elif isinstance(form, torch.jit.ScriptModule):
+                output = form(*inputs).numpy()
+            else:
+                output = run_onnx(form, *inputs)
+            if output.shape != reference.shape:
+                raise AssertionError(f"{name}: output shape {output.shape} differs from eager {reference.shape}")
+            differences[name] = float(np.abs(output - reference).max())
+    return differences
