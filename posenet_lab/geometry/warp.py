@@ -36,6 +36,54 @@ def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
     return points.reshape(src_H_dst.shape[0], height, width, 3)
 
 
+def _grid_points(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor, Tensor]:
+    points = dst_pixels @ grid_H_dst.transpose(-1, -2)  # (B, HW, 3)
+    w = points[..., 2:]
+    # Behind the camera (w <= eps) the division by eps throws the sample far outside, where it reads zeros.
+    inv_w = w.clamp_min(eps).reciprocal()
+    return points[..., :2] * inv_w, w, inv_w
+
+
+class _SamplingGrid(torch.autograd.Function):
+    """The perspective division of :func:`_grid_points` with a hand-written backward.
+
+    Autograd's own backward of the division makes about a dozen passes over ``(B, HW)`` tensors; this one
+    makes four and one matrix product: for ``g = (x, y) / w``, ``dL/dG_row0 = sum_p (dL/dg_x / w) p``,
+    ``dL/dG_row1 = sum_p (dL/dg_y / w) p`` and ``dL/dG_row2 = -sum_p ((dL/dg) . g / w) p``.
+    """
+
+    @staticmethod
+    def forward(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
+        grid, w, inv_w = _grid_points(grid_H_dst, dst_pixels, eps)
+        return grid, w
+
+    @staticmethod
+    def setup_context(ctx, inputs, output) -> None:
+        grid_H_dst, dst_pixels, eps = inputs
+        grid, w = output
+        ctx.save_for_backward(dst_pixels, grid, w)
+        ctx.eps = eps
+
+    @staticmethod
+    def backward(ctx, grad_grid: Tensor, grad_w: Tensor | None):
+        dst_pixels, grid, w = ctx.saved_tensors
+        scaled = grad_grid / w.clamp_min(ctx.eps)  # (B, HW, 2)
+        along_w = -(scaled * grid).sum(dim=-1, keepdim=True)  # (B, HW, 1)
+        if grad_w is not None:
+            along_w = along_w + grad_w
+        grad_xy_rows = scaled.transpose(-1, -2) @ dst_pixels  # (B, 2, 3)
+        grad_w_row = along_w.transpose(-1, -2) @ dst_pixels  # (B, 1, 3)
+        return torch.cat([grad_xy_rows, grad_w_row], dim=-2), None, None
+
+
+def _sampling_grid(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
+    """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, HW, 2)``, ``w (B, HW, 1)``."""
+    if torch.is_grad_enabled() and grid_H_dst.requires_grad and not torch.compiler.is_compiling():
+        return _SamplingGrid.apply(grid_H_dst, dst_pixels, eps)
+    grid, w, _ = _grid_points(grid_H_dst, dst_pixels, eps)
+    return grid, w
+
+
 def warp_by_homography(
     src: Tensor,
     src_H_dst: Tensor,
@@ -78,14 +126,13 @@ def warp_by_homography(
         device=src.device,
     )
     grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
-    points = dst_pixels.to(src.dtype) @ grid_H_dst.transpose(-1, -2)
-    w = points[..., 2:]
-    # Behind the camera (w <= eps) the division by eps throws the sample far outside, where it reads zeros.
-    grid = (points[..., :2] / w.clamp_min(eps)).reshape(src.shape[0], height, width, 2)
+    grid, w = _sampling_grid(grid_H_dst, dst_pixels.to(src.dtype), eps)
+    grid = grid.reshape(src.shape[0], height, width, 2)
     warped = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
     if not with_valid:
         return warped, None
-    inside = (grid.abs().amax(dim=-1) <= 1.0) & (w.reshape(src.shape[0], height, width) > eps)
+    with torch.no_grad():
+        inside = (grid.abs().amax(dim=-1) <= 1.0) & (w.reshape(src.shape[0], height, width) > eps)
     return warped, inside.unsqueeze(1).to(src.dtype)
 
 

@@ -1,0 +1,34 @@
+"""Weighting the losses of a cascade's stages: multi-stage (every block) or end-point (the last block)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+
+# The paper's multi-stage weights for cascades of 2, 3 and 4 blocks.
+PAPER_WEIGHTS = {1: [1.0], 2: [0.3, 0.7], 3: [0.2, 0.3, 0.5], 4: [0.1, 0.2, 0.3, 0.4]}
+
+
+def stage_weights(num_blocks: int, weights: Sequence[float] | str | None = "paper") -> list[float]:
+    """The weight of each stage: ``paper`` (the table above), ``endpoint`` (last block only) or an explicit list."""
+    if weights == "endpoint":
+        return [0.0] * (num_blocks - 1) + [1.0]
+    if weights in ("paper", None):
+        if num_blocks not in PAPER_WEIGHTS:
+            raise ValueError(f"the paper gives multi-stage weights for 1 to 4 blocks, not {num_blocks}; list them")
+        return list(PAPER_WEIGHTS[num_blocks])
+    weights = [float(w) for w in weights]
+    if len(weights) != num_blocks:
+        raise ValueError(f"loss weights {weights} must have one entry per block ({num_blocks})")
+    return weights
+
+
+def weighted_sum(stage_losses: Sequence[Tensor], weights: Sequence[float]) -> Tensor:
+    """``sum_k w_k * loss_k`` (stages with weight 0 are skipped)."""
+    total = torch.zeros((), dtype=stage_losses[0].dtype, device=stage_losses[0].device)
+    for loss, weight in zip(stage_losses, weights):
+        if weight:
+            total = total + weight * loss
+    return total
