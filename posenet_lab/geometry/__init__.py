@@ -14,6 +14,7 @@ from .homography import (
     invert_homo8,
     invert_rtn,
     relative_pose,
+    residual_homography,
     rtn_from_homo8,
 )
 from .rotations import (
@@ -51,6 +52,7 @@ __all__ = [
     "pixel_homography",
     "plane_normal_in_camera",
     "relative_pose",
+    "residual_homography",
     "rotation_to_euler",
     "rtn_from_homo8",
     "tilt_from_plane_normal",

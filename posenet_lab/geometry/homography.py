@@ -115,6 +115,12 @@ def compose_translation(t_cam2: Tensor, cam2_R_cam1: Tensor, delta_t_cam1: Tenso
     return t_cam2 + (cam2_R_cam1 @ delta_t_cam1.unsqueeze(-1)).squeeze(-1)
 
 
+def residual_homography(cam2_H_first: Tensor, cam2_H_cam1: Tensor) -> Tensor:
+    """What is left of ``cam2_H_cam1`` once image 2 has been warped by ``cam2_H_first`` (e.g. derotated):
+    ``cam2_H_first⁻¹ @ cam2_H_cam1``, mapping camera 1 into the already warped image. ``(..., 3, 3)``."""
+    return inverse_3x3(cam2_H_first) @ cam2_H_cam1
+
+
 def camera_H_plane(pose: Tensor) -> Tensor:
     """Homography from plane coordinates ``[X, Y, 1]`` (world metres on ``z = 0``) to the camera's normalized
     image coordinates: ``cam_R_world @ [e_x, e_y, -P_world]``. ``(..., 6)`` pose rows -> ``(..., 3, 3)``."""

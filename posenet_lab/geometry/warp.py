@@ -78,7 +78,8 @@ class _SamplingGrid(torch.autograd.Function):
 
 def _sampling_grid(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
     """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, HW, 2)``, ``w (B, HW, 1)``."""
-    if torch.is_grad_enabled() and grid_H_dst.requires_grad and not torch.compiler.is_compiling():
+    exporting = torch.jit.is_tracing() or torch.compiler.is_compiling()
+    if torch.is_grad_enabled() and grid_H_dst.requires_grad and not exporting:
         return _SamplingGrid.apply(grid_H_dst, dst_pixels, eps)
     grid, w, _ = _grid_points(grid_H_dst, dst_pixels, eps)
     return grid, w

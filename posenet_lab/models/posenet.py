@@ -24,9 +24,9 @@ from posenet_lab.geometry import (
     compose_translation,
     homography_from_rtn,
     intrinsics_at_stride,
-    inverse_3x3,
     pixel_grid,
     pixel_homography,
+    residual_homography,
     rtn_from_homo8,
     warp_by_homography,
 )
@@ -148,10 +148,7 @@ class PoseNet(nn.Module):
                 in_channels = 2 * self.extractor.channels[level - 1]
                 in_hw = path_output_hw(self.extractor.path[:level], *self.image_hw)
                 self.levels.append(level)
-            block = build_block(spec, in_channels, in_hw, 3, where)
-            if min(block.feature_shape[1:]) < 1:
-                raise ModelConfigError(f"{where} downsamples {in_hw} to nothing: {block.feature_shape}")
-            built.append(block)
+            built.append(build_block(spec, in_channels, in_hw, 3, where))
         self.blocks = nn.ModuleList(built)
         if self.extractor is not None:
             for level in sorted(set(self.levels)):
@@ -233,13 +230,12 @@ class PoseNet(nn.Module):
         features2 = self.extractor(derotated)
         with full_precision(img1):
             cam2_H_derotated = homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
-            derotated_H_cam2 = inverse_3x3(cam2_H_derotated)
         for k, (block, level) in enumerate(zip(self.blocks, self.levels)):
             f2 = features2[level - 1]
             if k > 0:
                 with full_precision(f2):
-                    # The homography that remains after the derotation: derotated <- camera 1.
-                    remaining = derotated_H_cam2 @ homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
+                    cam2_H_cam1 = homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
+                    remaining = residual_homography(cam2_H_derotated, cam2_H_cam1)
                     K_level = intrinsics_at_stride(self.K, self.extractor.strides_to(level))
                     f2, _ = warp_by_homography(
                         f2,

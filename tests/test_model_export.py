@@ -1,0 +1,61 @@
+"""Every model config exports to ONNX (checked with ONNX Runtime), torch.export and TorchScript, batch dynamic."""
+
+from __future__ import annotations
+
+import onnx
+import pytest
+import torch
+from hydra.utils import instantiate
+
+from posenet_lab.configs import compose
+from posenet_lab.models.export import (
+    ONNX_OPSET,
+    example_inputs,
+    export_onnx,
+    export_program,
+    export_torchscript,
+    max_difference,
+    onnx_session,
+    run_onnx,
+)
+from posenet_lab.models.paper import ALIASES
+from posenet_lab.summary import model_names
+
+# Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
+EXPORTED = [name for name in model_names() if name not in ALIASES]
+
+
+@pytest.mark.parametrize("name", EXPORTED)
+def test_exports_agree_with_eager(name, tmp_path):
+    torch.manual_seed(0)
+    model = instantiate(compose("train", [f"model={name}"]).model).eval()
+    onnx_path = export_onnx(model, tmp_path / "model.onnx")
+    graph = onnx.load(str(onnx_path))
+    assert any(op.domain in ("", "ai.onnx") and op.version >= 17 for op in graph.opset_import)
+    assert "GridSample" in {node.op_type for node in graph.graph.node}
+    program = export_program(model, tmp_path / "model.pt2")
+    traced = export_torchscript(model, tmp_path / "model.torchscript.pt")
+    forms = {
+        "onnx": onnx_session(onnx_path),
+        "torch_export": torch.export.load(str(tmp_path / "model.pt2")),
+        "torchscript": torch.jit.load(str(tmp_path / "model.torchscript.pt")),
+    }
+    # Exported with a batch of 2; a batch of 3 and of 1 exercise the dynamic batch.
+    for batch in (3, 1):
+        differences = max_difference(model, forms, batch=batch, seed=batch)
+        assert differences["onnx"] <= 1e-4, differences
+        assert differences["torch_export"] <= 1e-5, differences
+        assert differences["torchscript"] <= 1e-5, differences
+    assert program is not None and traced is not None
+
+
+def test_onnx_inputs_and_outputs_are_named(tmp_path):
+    model = instantiate(compose("train", ["model=icstn3"]).model).eval()
+    session = onnx_session(export_onnx(model, tmp_path / "m.onnx"))
+    assert [i.name for i in session.get_inputs()] == ["img1", "img2", "pose"]
+    assert [o.name for o in session.get_outputs()] == ["t"]
+    assert session.get_inputs()[0].shape[1:] == [1, 224, 320]
+    assert isinstance(session.get_inputs()[0].shape[0], str)  # symbolic batch
+    out = run_onnx(session, *example_inputs(model, batch=5))
+    assert out.shape == (5, 3)
+    assert ONNX_OPSET >= 17

@@ -1,0 +1,232 @@
+"""The network family: every model config builds, matches the paper, trains, and rejects bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+from hydra.utils import instantiate
+
+from posenet_lab.configs import compose
+from posenet_lab.models import ModelConfigError, PoseNet, TiltNet
+from posenet_lab.models.describe import count_parameters
+from posenet_lab.models.export import example_inputs
+from posenet_lab.models.paper import ALIASES, PAPER_ROWS, format_millions
+from posenet_lab.summary import main as summary_main
+from posenet_lab.summary import model_names
+
+MODELS = model_names()
+
+
+def build(name: str, *overrides: str):
+    return instantiate(compose("train", [f"model={name}", *overrides]).model)
+
+
+def test_every_paper_row_has_a_config():
+    expected = {f"table1_row{i}" for i in range(1, 9)} | {f"table2_row{i}" for i in range(1, 7)}
+    expected |= {"table4_row1", "table4_row2"} | set(ALIASES)
+    assert expected <= set(MODELS)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_config_builds_runs_and_matches_the_paper(name):
+    torch.manual_seed(0)
+    model = build(name).train()
+    img1, img2, pose = example_inputs(model, batch=2)
+    paper = PAPER_ROWS[ALIASES.get(name, name)]
+    if paper["params"] is not None:
+        assert format_millions(count_parameters(model)) == paper["params"]
+    assert model.receptive_fields() == paper["receptive_fields"]
+    assert model.block_convs() == paper["convs"]
+    if isinstance(model, PoseNet):
+        out = model.cascade(img1, img2, pose)
+        assert len(out.t_cam2) == len(model.blocks)
+        assert all(t.shape == (2, 3) for t in out.t_cam2)
+        assert len(out.img2_warped) == len(out.valid) == len(model.blocks) + 1
+        assert all(w.shape == (2, 1, 224, 320) for w in out.img2_warped)
+        prediction = out.t_cam2[-1]
+        assert torch.equal(model(img1, img2, pose), prediction)
+    else:
+        prediction = model(img1, img2, pose)
+        assert prediction.shape == (2, 2)
+    prediction.square().sum().backward()
+    grads = [p.grad for p in model.parameters()]
+    assert all(g is not None and torch.isfinite(g).all() for g in grads)
+    assert any(g.abs().sum() > 0 for g in grads)
+
+
+@pytest.mark.parametrize("alias,row", sorted(ALIASES.items()))
+def test_alias_builds_the_same_network_as_its_row(alias, row):
+    torch.manual_seed(3)
+    a = build(alias)
+    torch.manual_seed(3)
+    b = build(row)
+    inputs = example_inputs(a)
+    assert a.name == alias
+    with torch.no_grad():
+        assert torch.equal(a.eval()(*inputs), b.eval()(*inputs))
+
+
+def test_average_pooling_is_one_override_away():
+    bilinear = build("pyramid4")
+    pooled = build("pyramid4", "model.downsample=avgpool")
+    assert pooled.downsample_mode == "avgpool"
+    assert count_parameters(pooled) == count_parameters(bilinear)
+    img1, img2, pose = example_inputs(pooled)
+    assert pooled(img1, img2, pose).shape == (2, 3)
+
+
+def test_initialisation_follows_the_paper():
+    model = build("icstn3")
+    for module in model.modules():
+        if isinstance(module, torch.nn.Conv2d):
+            fan_in = module.in_channels * module.kernel_size[0] * module.kernel_size[1]
+            fan_out = module.out_channels * module.kernel_size[0] * module.kernel_size[1]
+            bound = math.sqrt(6.0 / (fan_in + fan_out))
+            assert module.weight.abs().max() <= bound
+            assert module.weight.abs().max() > 0.9 * bound  # uniform over the whole Glorot range
+            assert torch.count_nonzero(module.bias) == 0
+        elif isinstance(module, torch.nn.Linear):
+            assert module.weight.abs().max() <= 1 / math.sqrt(module.in_features)
+            assert torch.count_nonzero(module.bias) == 0
+
+
+@pytest.mark.parametrize(
+    "name,share,params",
+    [("icstn3_share_all", "all", 417_299), ("icstn3_share_fc", "fc", 1_221_171)],
+)
+def test_shared_weights_are_one_module(name, share, params):
+    model = build(name)
+    assert count_parameters(model) == params
+    first = model.blocks[0]
+    for block in model.blocks[1:]:
+        assert (block.body is first.body) == (share == "all")
+        assert block.head is first.head
+    img1, img2, pose = example_inputs(model)
+    model(img1, img2, pose).sum().backward()
+    assert first.head.fc.weight.grad is not None
+
+
+def test_the_prior_pose_is_refined_not_replaced():
+    torch.manual_seed(0)
+    model = build("icstn3").eval()
+    img1, img2, pose = example_inputs(model)
+    prior = pose.clone()
+    prior[:, 5:] = torch.tensor([0.05, -0.02, 0.01])
+    with torch.no_grad():
+        zero_prior = model.cascade(img1, img2, pose)
+        with_prior = model.cascade(img1, img2, prior)
+    # A different initial guess changes the first warp, hence the first block's input.
+    assert not torch.allclose(zero_prior.img2_warped[0], with_prior.img2_warped[0])
+    assert not torch.allclose(zero_prior.t_cam2[0], with_prior.t_cam2[0])
+
+
+def test_bf16_autocast_keeps_geometry_in_float32():
+    torch.manual_seed(0)
+    model = build("pyramid4").eval()
+    img1, img2, pose = example_inputs(model)
+    with torch.no_grad():
+        reference = model(img1, img2, pose)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = model.cascade(img1, img2, pose)
+    assert out.t_cam2[-1].dtype == torch.float32
+    assert out.img2_warped[0].dtype == torch.float32
+    assert torch.allclose(out.t_cam2[-1], reference, atol=0.05 * reference.abs().max() + 1e-3)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Bad input
+
+
+@pytest.mark.parametrize(
+    "shapes,match",
+    [
+        ({"img1": (2, 1, 112, 160)}, r"img1 must have shape \(B, 1, 224, 320\)"),
+        ({"img2": (2, 3, 224, 320)}, r"img2 must have shape \(B, 1, 224, 320\)"),
+        ({"pose": (2, 6)}, r"pose must have shape \(B, 8\)"),
+        ({"pose": (2, 8, 1)}, r"pose must have shape \(B, 8\)"),
+    ],
+)
+@pytest.mark.parametrize("name", ["icstn3", "pyramid4", "table4_row1"])
+def test_bad_input_names_the_tensor(name, shapes, match):
+    model = build(name)
+    tensors = dict(zip(("img1", "img2", "pose"), example_inputs(model)))
+    for key, shape in shapes.items():
+        tensors[key] = torch.rand(shape)
+    with pytest.raises(ValueError, match=match):
+        model(**tensors)
+
+
+def test_integer_images_are_rejected():
+    model = build("icstn3")
+    img1, img2, pose = example_inputs(model)
+    with pytest.raises(ValueError, match="img1 must be a float tensor"):
+        model((img1 * 255).to(torch.uint8), img2, pose)
+
+
+def test_mismatched_batches_are_rejected():
+    model = build("icstn3")
+    img1, img2, pose = example_inputs(model, batch=2)
+    with pytest.raises(RuntimeError, match="same batch size"):
+        model(img1, img2[:1], pose)
+
+
+@pytest.mark.parametrize(
+    "name,overrides,match",
+    [
+        ("pyramid4", ["model.blocks.0.scale=64"], r"model.blocks\[0\].scale=64 is deeper than the image allows"),
+        ("pyramid4", ["model.blocks.0.scale=3"], r"scale=3 must be a power of two"),
+        ("pyramid4", ["model.share=conv"], r"model.share=conv: block 2's convolution layers"),
+        ("pyramid4", ["model.share=fc"], r"model.share=fc: block 3's fully connected layer"),
+        ("icstn3", ["model.share=everything"], r"model.share='everything' is unknown"),
+        ("icstn3", ["model.downsample=nearest"], r"model.downsample='nearest' is unknown"),
+        ("icstn3", ["model.blocks.0.kind=transformer"], r"model.blocks\[0\].kind='transformer' is unknown"),
+        ("icstn3", ["model.blocks.0.kernels=[7,5]"], r"channels, kernels, strides must be non-empty lists"),
+        ("icstn3", ["model.blocks.0.kernels=[7,4,3,3,3]"], r"kernel sizes must be odd"),
+        ("icstn3", ["+model.blocks.0.widths=[1]"], r"unknown settings \['widths'\]"),
+        ("fpe3", ["model.blocks.0.level=4"], r"model.blocks\[0\].level=4 must be between 1 and"),
+        ("fpe3", ["+model.blocks.0.scale=2"], r"model.blocks\[0\].scale is for image pyramids"),
+        ("table1_row3", ["model.blocks.0.widths=[32,96,96,96,96]"], r"the stem ends with 48 channels"),
+    ],
+)
+def test_impossible_configs_name_the_setting(name, overrides, match):
+    # Hydra wraps the ModelConfigError of the constructor; its message reaches the user unchanged.
+    with pytest.raises(Exception, match=match):
+        build(name, *overrides)
+
+
+def test_tilt_net_rejects_cascade_settings():
+    with pytest.raises(ModelConfigError, match="model.block.repeat"):
+        TiltNet(block={"kind": "conv", "channels": [8], "kernels": [3], "strides": [2], "repeat": 3})
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Summary CLI
+
+
+def test_summary_writes_the_description(tmp_path, capsys):
+    out = tmp_path / "summary.json"
+    assert summary_main(["model=pyramid4", f"out={out}"]) == 0
+    data = json.loads(out.read_text())
+    assert data["params"] == 1_385_548
+    assert data["params_millions"] == "1.386M"
+    assert data["receptive_fields"] == [[15, 8], [23, 4], [39, 2], [55, 1]]
+    assert data["receptive_fields_text"] == "15×8; 23×4; 39×2; 55"
+    assert data["block_output_shapes"] == [[128, 7, 10], [128, 7, 10], [256, 7, 10], [256, 7, 10]]
+    assert data["macs"] > 1e8
+    assert all(data["matches_paper"].values())
+
+
+def test_summary_of_all_configs_is_a_markdown_table(capsys):
+    assert summary_main(["model=all"]) == 0
+    table = capsys.readouterr().out
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "config" not in line]
+    assert len(rows) == len(MODELS)
+    assert all(line.rstrip().endswith("| yes |") for line in rows)
+
+
+def test_summary_rejects_an_unknown_model():
+    with pytest.raises(SystemExit, match="unknown model config 'resnet50'"):
+        summary_main(["model=resnet50"])
