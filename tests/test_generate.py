@@ -15,9 +15,8 @@ from data_gen.datasets import NativePairs
 from data_gen.generate import generate
 from data_gen.pairs import PairGenerator
 from data_gen.statistics import dataset_statistics
-from posenet_lab.geometry import Intrinsics
-
 from posenet_lab.configs import compose as compose_config
+from posenet_lab.geometry import Intrinsics
 
 from .conftest import REPO
 

@@ -3,7 +3,13 @@
 Used by the data generator, the networks, the losses and the evaluation alike.
 """
 
-from .camera import IMAGE_HEIGHT, IMAGE_WIDTH, Intrinsics, intrinsics_at_stride, pixel_homography
+from .camera import (
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
+    Intrinsics,
+    intrinsics_at_stride,
+    pixel_homography,
+)
 from .homography import (
     camera_H_plane,
     compose_translation,
@@ -25,29 +31,30 @@ from .rotations import (
     tilt_from_plane_normal,
     wrap_angle,
 )
-from .targets import DIRECTIONS, TARGETS, exposure_poses, pair_homo8
+from .targets import DIRECTIONS, TARGETS, both_directions, exposure_poses, pair_homo8
 from .warp import motion_flow, pixel_grid, transform_pixels, warp_by_homography
 
 __all__ = [
     "DIRECTIONS",
-    "TARGETS",
-    "exposure_poses",
-    "pair_homo8",
     "IMAGE_HEIGHT",
     "IMAGE_WIDTH",
+    "TARGETS",
+    "both_directions",
     "Intrinsics",
-    "intrinsics_at_stride",
     "camera_H_plane",
     "compose_translation",
     "euler_rates_from_body_rates",
     "euler_to_rotation",
+    "exposure_poses",
     "homo8_from_poses",
     "homography_from_homo8",
     "homography_from_rtn",
+    "intrinsics_at_stride",
     "inverse_3x3",
     "invert_homo8",
     "invert_rtn",
     "motion_flow",
+    "pair_homo8",
     "pixel_grid",
     "pixel_homography",
     "plane_normal_in_camera",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from .homography import homo8_from_poses
+from .homography import homo8_from_poses, invert_homo8
 from .rotations import wrap_angle
 
 TARGETS = ("start", "mid")
@@ -40,3 +40,21 @@ def pair_homo8(poses: Tensor, target: str = "start", direction: str = "12") -> T
         raise ValueError(f"direction={direction!r} is unknown; use one of {DIRECTIONS}")
     pose1, pose2 = exposure_poses(poses, target)
     return homo8_from_poses(pose1, pose2) if direction == "12" else homo8_from_poses(pose2, pose1)
+
+
+def both_directions(img1: Tensor, img2: Tensor, homo8_12: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """The paper's bidirectional batch: every pair once as given and once reversed.
+
+    Args:
+        img1, img2: ``(B, C, H, W)`` images of camera 1 and camera 2.
+        homo8_12: ``(B, 8)`` homo8 of each pair (camera 1 -> camera 2).
+
+    Returns:
+        ``(2B, C, H, W)`` first and second images and ``(2B, 8)`` homo8: rows ``B..2B`` are the pairs seen from
+        camera 2 (their homo8 from :func:`~posenet_lab.geometry.invert_homo8`).
+    """
+    return (
+        torch.cat([img1, img2]),
+        torch.cat([img2, img1]),
+        torch.cat([homo8_12, invert_homo8(homo8_12)]),
+    )

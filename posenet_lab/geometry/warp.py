@@ -54,12 +54,12 @@ class _SamplingGrid(torch.autograd.Function):
 
     @staticmethod
     def forward(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
-        grid, w, inv_w = _grid_points(grid_H_dst, dst_pixels, eps)
+        grid, w, _ = _grid_points(grid_H_dst, dst_pixels, eps)
         return grid, w
 
     @staticmethod
     def setup_context(ctx, inputs, output) -> None:
-        grid_H_dst, dst_pixels, eps = inputs
+        _, dst_pixels, eps = inputs
         grid, w = output
         ctx.save_for_backward(dst_pixels, grid, w)
         ctx.eps = eps

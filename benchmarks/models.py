@@ -1,0 +1,200 @@
+"""Network speed: ``python -m benchmarks.models [--models icstn3,fpe3] [--repeats N]``.
+
+For every paper row (Tables I, II and IV):
+- the bidirectional training step: batch 16 pairs in both directions (32 samples), forward with every stage's
+  warp, multi-stage loss (photometric, self-supervised; the tilt loss for Table IV), backward and Adam, in float32
+  and under bf16 autocast;
+- batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace.
+
+Each figure is printed next to a reference measured in the same run: the same blocks' convolutions and fully
+connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
+The paper's implementation measured on the 2-core development machine (from the models issue) is printed
+beside the rows it was measured for. On a CUDA machine the GPU figures are added.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from hydra.utils import instantiate
+
+from posenet_lab.configs import compose
+from posenet_lab.geometry import both_directions
+from posenet_lab.losses import charbonnier, photometric_loss, stage_weights, weighted_sum
+from posenet_lab.models import PoseNet
+from posenet_lab.models.export import example_inputs, export_onnx, export_program, export_torchscript, onnx_session
+
+PAPER_ROWS = [f"table1_row{i}" for i in range(1, 9)] + [f"table2_row{i}" for i in range(1, 7)]
+PAPER_ROWS += ["table4_row1", "table4_row2"]
+# The implementation published with the paper on the 2-core machine (ms): training step, batch-1 inference.
+PUBLISHED_MS = {"table1_row6": (631, 5.4), "table2_row6": (565, 4.7), "table2_row4": (828, 7.8)}
+
+
+def median_ms(fn, repeats: int, warmup: int = 2) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1000 * statistics.median(times)
+
+
+def training_batch(model, pairs: int = 16, device="cpu"):
+    img1, img2, homo8 = example_inputs(model, batch=pairs, seed=5)
+    homo8[:, 5:] = (torch.rand(pairs, 3) - 0.5) * 0.2
+    return [x.to(device) for x in (img1, img2, homo8)]
+
+
+def make_step(model, batch, bf16: bool, device: str):
+    """One optimisation step of the paper's bidirectional training."""
+    optimizer = torch.optim.Adam(model.parameters(), lr=2e-4, betas=(0.9, 0.999))
+    img1, img2, homo8 = batch
+    first, second, truth = both_directions(img1, img2, homo8)
+    pose_in = truth.clone()
+    pose_in[:, 5:] = 0
+    is_cascade = isinstance(model, PoseNet)
+    weights = stage_weights(len(model.blocks)) if is_cascade else None
+
+    def step():
+        with torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=bf16):
+            if is_cascade:
+                out = model.cascade(first, second, pose_in)
+                stages = [photometric_loss(first, w, v) for w, v in zip(out.img2_warped[1:], out.valid[1:])]
+                loss = weighted_sum(stages, weights)
+            else:
+                loss = charbonnier(model(first, second, pose_in) - truth[:, :2]).mean()
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        if device == "cuda":
+            torch.cuda.synchronize()
+
+    return step
+
+
+def bare_blocks(model, device: str):
+    """The reference: each block's layers on an input of its shape, forward and backward, batch 32."""
+    inputs = []
+    for k, block in enumerate(model.blocks):
+        if isinstance(model, PoseNet) and model.extractor is not None:
+            level = model.levels[k]
+            channels = 2 * model.extractor.channels[level - 1]
+            stride = model.extractor.strides_to(level)
+        else:
+            channels, stride = 2, model.scales[k] if isinstance(model, PoseNet) else 1
+        h, w = model.image_hw[0] // stride, model.image_hw[1] // stride
+        inputs.append(torch.rand(32, channels, h, w, device=device))
+
+    def step():
+        loss = sum(block(x).square().mean() for block, x in zip(model.blocks, inputs))
+        loss.backward()
+        if device == "cuda":
+            torch.cuda.synchronize()
+
+    return step
+
+
+def inference_forms(model, workdir: Path) -> dict:
+    model = model.eval()
+    inputs = example_inputs(model, batch=1)
+    program = export_program(model, workdir / "model.pt2").module()
+    traced = export_torchscript(model, workdir / "model.torchscript.pt")
+    session = onnx_session(export_onnx(model, workdir / "model.onnx"))
+    feeds = {name: x.numpy() for name, x in zip(("img1", "img2", "pose"), inputs)}
+    return {
+        "eager": lambda: model(*inputs),
+        "onnxruntime": lambda: session.run(None, feeds),
+        "torch_export": lambda: program(*inputs),
+        "torchscript": lambda: traced(*inputs),
+    }
+
+
+def bench_row(name: str, repeats: int, devices: list[str]) -> dict:
+    torch.manual_seed(0)
+    model = instantiate(compose("train", [f"model={name}"]).model)
+    row: dict = {"model": name}
+    for device in devices:
+        model = model.to(device).train()
+        batch = training_batch(model, device=device)
+        prefix = "" if device == "cpu" else "cuda_"
+        row[prefix + "train_step_ms"] = median_ms(make_step(model, batch, False, device), repeats)
+        row[prefix + "train_step_bf16_ms"] = median_ms(make_step(model, batch, True, device), repeats)
+        row[prefix + "bare_blocks_ms"] = median_ms(bare_blocks(model, device), repeats)
+    model = model.cpu()
+    with tempfile.TemporaryDirectory() as tmp, torch.inference_mode():
+        for form, fn in inference_forms(model, Path(tmp)).items():
+            row[f"infer_{form}_ms"] = median_ms(fn, 20 * repeats, warmup=5)
+    if "cuda" in devices:
+        model = model.cuda().eval()
+        inputs = [x.cuda() for x in example_inputs(model, batch=1)]
+
+        def gpu_infer():
+            model(*inputs)
+            torch.cuda.synchronize()
+
+        with torch.inference_mode():
+            row["cuda_infer_eager_ms"] = median_ms(gpu_infer, 20 * repeats, warmup=10)
+    published = PUBLISHED_MS.get(name)
+    if published:
+        row["published_train_step_ms"], row["published_infer_ms"] = published
+    return row
+
+
+def fmt(value) -> str:
+    return "–" if value is None else f"{value:.1f}"
+
+
+def table(rows: list[dict]) -> str:
+    lines = [
+        "| model | train step | bf16 | bare blocks (ref.) | published | infer eager | ORT | torch.export | "
+        "TorchScript | published |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['model']} | {fmt(r['train_step_ms'])} | {fmt(r['train_step_bf16_ms'])} | "
+            f"{fmt(r['bare_blocks_ms'])} | {fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
+            f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
+            f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('published_infer_ms'))} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--models", default=",".join(PAPER_ROWS), help="comma-separated model configs")
+    parser.add_argument("--repeats", type=int, default=5, help="timed training steps per figure")
+    parser.add_argument("--out", default="outputs/benchmarks/models.json")
+    args = parser.parse_args()
+    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, devices {devices}; times in ms (median)")
+    rows = []
+    for name in args.models.split(","):
+        rows.append(bench_row(name.strip(), args.repeats, devices))
+        r = rows[-1]
+        print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, bare blocks "
+              f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
+              f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
+    print()
+    print(table(rows))
+    for r in rows:
+        if "published_train_step_ms" in r:
+            best = min(r[k] for k in r if k.startswith("infer_"))
+            print(f"{r['model']}: training step {r['train_step_ms'] / r['published_train_step_ms']:.2f}x the published "
+                  f"implementation (target <= 0.5), fastest batch-1 inference {best / r['published_infer_ms']:.2f}x")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(rows, indent=2) + "\n")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
