@@ -1,5 +1,26 @@
-# The training config. The models issue only needs the model group; data, loss, trainer, loggers and the rest
-# of the training platform are added by posenet_lab.train.
+# python -m posenet_lab.train model=pyramid4 loss=photometric [experiment=...] [-m sweeps]
+# Groups: data, model, loss, optimizer, trainer, callbacks, logger, paths, hydra; experiment/debug/local on top.
 defaults:
-  - model: icstn3
   - _self_
+  - data: quick
+  - model: icstn3
+  - loss: photometric
+  - optimizer: adam
+  - trainer: default
+  - callbacks: default
+  - logger: default
+  - paths: default
+  - hydra: default
+  - experiment: null
+  - hparams_search: null
+  - debug: null
+  - optional local: default
+
+task_name: train
+tags: [dev]
+seed: 0
+bidirectional: true        # every pair in both directions (the paper's augmentation)
+figure_every_n_epochs: 5   # a pair with its errors before and after warping (paper Fig. 1)
+ckpt_path: null            # resume from this checkpoint (continues the same global step)
+test: true                 # evaluate the best checkpoint on the test split after fitting
+export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)

@@ -1,0 +1,5 @@
+# The default callbacks without the progress bar (logs of batch jobs, tests).
+defaults:
+  - default
+
+rich_progress_bar: null

@@ -1,0 +1,12 @@
+# The embedded default: the generator's `quick` preset (256 / 64 / 64 pairs), generated on first use and cached.
+_target_: posenet_lab.data.PairDataModule
+root: ${paths.data_dir}/quick
+format: native
+generate: quick          # a data_gen preset: missing splits are generated into root first
+target: mid              # supervised labels: start | mid (the paper's "*" rows)
+batch_size: 16
+num_workers: 1
+pin_memory: false
+seed: 0
+generate_workers: null   # generator processes (null: every core)
+num_pairs: null          # {train: N, val: N, test: N} to change the preset's split sizes

@@ -1,0 +1,4 @@
+# CSV and TensorBoard: `tensorboard --logdir outputs/train`.
+defaults:
+  - csv
+  - tensorboard

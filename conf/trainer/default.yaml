@@ -1,0 +1,10 @@
+_target_: lightning.Trainer
+default_root_dir: ${paths.output_dir}
+max_epochs: 25
+accelerator: auto
+devices: 1
+precision: 32-true       # bf16-mixed: bf16 autocast (convolutions in bf16, geometry stays float32)
+check_val_every_n_epoch: 1
+log_every_n_steps: 10
+deterministic: false
+enable_progress_bar: true

@@ -1,0 +1,102 @@
+"""The LightningDataModule over native data sets and PoseNet_Planar folders."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import lightning as L
+from torch.utils.data import DataLoader
+
+from .dataset import PairDataset
+from .embedded import ensure_generated
+from .sampler import ChunkShuffleSampler
+
+SPLITS = ("train", "val", "test")
+
+
+class PairDataModule(L.LightningDataModule):
+    """Train / val / test pairs from ``root/<split>``.
+
+    Args:
+        root: folder holding one data set per split (``train``, ``val``, ``test``).
+        format: ``native`` (zarr, as ``data_gen.generate`` writes) or ``posenet_planar`` (the published folders).
+        generate: a ``data_gen`` preset (e.g. ``quick``): missing splits are generated into ``root`` first (and
+            reused by later runs with the same config). ``None`` for real data: a missing folder is an error.
+        target: supervised labels at the exposure ``start`` or ``mid`` (the paper's "*" rows).
+        batch_size: pairs per batch (each pair is used in both directions by the training step).
+        num_workers: loader processes; ``None``: every core but one.
+        seed, generate_workers, num_pairs: the generated data's seed, processes and split sizes
+            (``{train: N, ...}``; ``None`` keeps the preset's sizes).
+    """
+
+    def __init__(
+        self,
+        root: str,
+        format: str = "native",
+        generate: str | None = None,
+        target: str = "mid",
+        batch_size: int = 16,
+        num_workers: int | None = None,
+        pin_memory: bool = False,
+        seed: int = 0,
+        generate_workers: int | None = None,
+        num_pairs: dict | None = None,
+    ) -> None:
+        super().__init__()
+        if generate is not None and format != "native":
+            raise ValueError(f"data.generate={generate!r} writes native data sets; data.format must be 'native'")
+        if int(batch_size) < 1:
+            raise ValueError(f"data.batch_size must be at least 1, got {batch_size}")
+        self.root, self.format, self.generate, self.target = Path(root), format, generate, target
+        self.batch_size, self.pin_memory, self.seed = int(batch_size), pin_memory, int(seed)
+        self.num_workers = max(0, (os.cpu_count() or 1) - 1) if num_workers is None else int(num_workers)
+        self.generate_workers, self.num_pairs = generate_workers, dict(num_pairs or {})
+        self.datasets: dict[str, PairDataset] = {}
+
+    def split_root(self, split: str) -> Path:
+        return self.root / split
+
+    def prepare_data(self) -> None:
+        for split in SPLITS:
+            path = self.split_root(split)
+            if self.generate is not None:
+                ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
+                                 self.num_pairs.get(split))
+            elif not path.exists():
+                raise FileNotFoundError(
+                    f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "
+                    "generate it with python -m data_gen.generate or point data.root at your data"
+                )
+
+    def setup(self, stage: str | None = None) -> None:
+        wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
+        for split in wanted.get(stage, SPLITS) if stage else SPLITS:
+            if split not in self.datasets:
+                self.datasets[split] = PairDataset(self.split_root(split), self.format, self.target)
+
+    def image_hw(self) -> tuple[int, int]:
+        self.setup("fit")
+        return self.datasets["train"].image_hw
+
+    def _loader(self, split: str, shuffle: bool) -> DataLoader:
+        dataset = self.datasets[split]
+        sampler = ChunkShuffleSampler(len(dataset), dataset.chunk_size, self.seed) if shuffle else None
+        return DataLoader(
+            dataset,
+            batch_size=self.batch_size,
+            sampler=sampler,
+            num_workers=self.num_workers,
+            pin_memory=self.pin_memory,
+            persistent_workers=self.num_workers > 0,
+            drop_last=shuffle and len(dataset) >= self.batch_size,
+        )
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", shuffle=True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", shuffle=False)
+
+    def test_dataloader(self) -> DataLoader:
+        return self._loader("test", shuffle=False)

@@ -1,0 +1,64 @@
+"""A torch ``Dataset`` over generated (native zarr) or PoseNet_Planar pairs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from data_gen.datasets import FORMATS, open_pairs
+from posenet_lab.geometry import TARGETS, pair_homo8
+
+
+class PairDataset(Dataset):
+    """Item ``i``: ``img1, img2 (1, H, W)`` float32 in [0, 1], ``homo8 (8,)`` ground truth camera 1 -> 2 at the
+    ``target`` exposure (``start`` or ``mid``), ``poses (4, 6)`` and ``index``.
+
+    The data set is opened lazily in each worker process; consecutive items of a storage chunk are read once
+    (use :class:`~posenet_lab.data.ChunkShuffleSampler` to keep batches inside chunks).
+    """
+
+    def __init__(self, root: str | Path, format: str = "native", target: str = "mid") -> None:
+        if format not in FORMATS:
+            raise ValueError(f"data.format={format!r} is unknown; expected one of {FORMATS}")
+        if target not in TARGETS:
+            raise ValueError(f"data.target={target!r} is unknown; expected one of {TARGETS}")
+        self.root, self.format, self.target = Path(root), format, target
+        if not self.root.exists():
+            raise FileNotFoundError(f"data set folder {str(self.root)!r} does not exist")
+        pairs = open_pairs(self.root, format)  # opened once here to fail early and learn the size
+        self.num_pairs = len(pairs)
+        if self.num_pairs == 0:
+            raise ValueError(f"data set {str(self.root)!r} holds no pairs")
+        self.image_hw = tuple(pairs.pair(0)[0].shape)
+        self.chunk_size = int(pairs.group.attrs["chunk_size"]) if format == "native" else 1
+        self._pairs = None
+        self._chunk: tuple[int, tuple] | None = None
+
+    def __len__(self) -> int:
+        return self.num_pairs
+
+    def _read(self, index: int):
+        if self._pairs is None:
+            self._pairs = open_pairs(self.root, self.format)
+        if self.chunk_size == 1:
+            return self._pairs.pair(index)
+        chunk = index // self.chunk_size
+        if self._chunk is None or self._chunk[0] != chunk:
+            start = chunk * self.chunk_size
+            self._chunk = (chunk, self._pairs.batch(start, min(start + self.chunk_size, self.num_pairs)))
+        offset = index - chunk * self.chunk_size
+        return tuple(column[offset] for column in self._chunk[1])
+
+    def __getitem__(self, index: int) -> dict:
+        img1, img2, poses = self._read(int(index))
+        poses = torch.from_numpy(np.asarray(poses, dtype=np.float64))
+        return {
+            "img1": torch.from_numpy(np.ascontiguousarray(img1)).float().div_(255.0).unsqueeze(0),
+            "img2": torch.from_numpy(np.ascontiguousarray(img2)).float().div_(255.0).unsqueeze(0),
+            "homo8": pair_homo8(poses, self.target, "12").float(),
+            "poses": poses,
+            "index": int(index),
+        }

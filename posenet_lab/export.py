@@ -1,0 +1,34 @@
+"""Export a trained run: ``python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|PATH] [out=DIR]``.
+
+The network is rebuilt from the run's own ``.hydra/config.yaml`` (never from the current defaults) and loaded
+from its checkpoint with ``weights_only=True``; the files go to ``RUN_DIR/export`` unless ``out`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from posenet_lab.training.run_export import RunError, export_network, load_network
+
+
+def main(argv: list[str]) -> int:
+    options = dict(arg.split("=", 1) for arg in argv if "=" in arg)
+    unknown = sorted(set(options) - {"run", "ckpt", "out"}) + [a for a in argv if "=" not in a]
+    if unknown or "run" not in options:
+        raise SystemExit(f"usage: python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|PATH] [out=DIR]"
+                         f"{'; unknown: ' + str(unknown) if unknown else ''}")
+    run_dir = Path(options["run"])
+    try:
+        net, checkpoint = load_network(run_dir, options.get("ckpt", "best"))
+        io = export_network(net, Path(options.get("out", run_dir / "export")), checkpoint)
+    except RunError as error:
+        raise SystemExit(f"error: {error}") from None
+    print(json.dumps({"checkpoint": str(checkpoint), "out": str(options.get("out", run_dir / "export")),
+                      "max_abs_difference_to_eager": io["max_abs_difference_to_eager"]}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,117 @@
+"""The main job: ``python -m posenet_lab.train model=pyramid4 loss=photometric [experiment=...]``.
+
+Trains any network of ``conf/model`` on any data set (generated on first use for the embedded presets), logs to
+CSV / TensorBoard (and W&B with ``logger=wandb``), keeps the best and last checkpoints, evaluates the best one on
+the test split, exports it to ``RUN_DIR/export`` and writes ``RUN_DIR/metrics.json``. Sweeps with ``-m``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import hydra
+import lightning as L
+import torch
+from hydra.utils import instantiate
+from lightning.pytorch.callbacks import ModelCheckpoint
+from omegaconf import DictConfig, OmegaConf
+
+from posenet_lab.configs import compose
+from posenet_lab.training import PoseNetModule
+from posenet_lab.training.run_export import export_network, load_checkpoint, network_state
+
+log = logging.getLogger(__name__)
+
+
+class ConfigError(ValueError):
+    """A training config that cannot work (raised before any data is generated or any step is run)."""
+
+
+def _instantiate_group(group: DictConfig | None) -> list:
+    return [instantiate(item) for item in (group or {}).values() if item is not None and "_target_" in item]
+
+
+def expected_image_hw(cfg: DictConfig) -> tuple[int, int] | None:
+    """The image size of the configured data set when it is known before reading it (generator presets)."""
+    preset = cfg.data.get("generate")
+    if not preset:
+        return None
+    image = compose("generate", [f"data_gen={preset}"]).data_gen.image
+    return int(image.height), int(image.width)
+
+
+def check_image_size(data_hw, net, where: str) -> None:
+    if data_hw is not None and tuple(data_hw) != tuple(net.image_hw):
+        raise ConfigError(
+            f"{where} has images of {data_hw[0]}x{data_hw[1]} but model {net.name!r} is built for "
+            f"{net.image_hw[0]}x{net.image_hw[1]} (model.image_size)"
+        )
+
+
+def train(cfg: DictConfig) -> dict:
+    """Fit, test, export; returns the final metrics (also written to ``RUN_DIR/metrics.json``)."""
+    run_dir = Path(cfg.paths.output_dir)
+    L.seed_everything(int(cfg.seed), workers=True)
+    net = instantiate(cfg.model)
+    try:
+        module = PoseNetModule(
+            net,
+            loss=OmegaConf.to_container(cfg.loss, resolve=True),
+            optimizer=OmegaConf.to_container(cfg.optimizer, resolve=True),
+            bidirectional=bool(cfg.bidirectional),
+            figure_every_n_epochs=int(cfg.figure_every_n_epochs),
+            figure_dir=str(run_dir / "figures"),
+        )
+    except (TypeError, ValueError) as error:
+        raise ConfigError(str(error)) from None
+    datamodule = instantiate(cfg.data)
+    check_image_size(expected_image_hw(cfg), net, f"data={cfg.data.get('generate')}")
+    if cfg.ckpt_path is not None:
+        load_checkpoint(cfg.ckpt_path)  # a missing or corrupt checkpoint fails here, with its name
+    callbacks = _instantiate_group(cfg.get("callbacks"))
+    loggers = _instantiate_group(cfg.get("logger"))
+    trainer: L.Trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    hparams = OmegaConf.to_container(cfg, resolve=True)
+    for logger in trainer.loggers:
+        logger.log_hyperparams(hparams)
+
+    if trainer.is_global_zero:
+        datamodule.prepare_data()
+    datamodule.setup("fit")
+    check_image_size(datamodule.datasets["train"].image_hw, net, f"data.root={cfg.data.root}")
+
+    trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.ckpt_path, weights_only=True)
+    checkpoint = next((c for c in trainer.checkpoint_callbacks if isinstance(c, ModelCheckpoint)), None)
+    best = (checkpoint.best_model_path or checkpoint.last_model_path) if checkpoint else ""
+    metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if torch.is_tensor(v) and v.numel() == 1}
+    if cfg.get("test") and not trainer.fast_dev_run and best:
+        tested = trainer.test(module, datamodule=datamodule, ckpt_path=best, weights_only=True, verbose=False)
+        metrics.update({k: float(v) for k, v in (tested[0] if tested else {}).items()})
+    if not trainer.is_global_zero:
+        return metrics
+
+    result = {"run_dir": str(run_dir), "model": cfg.model.get("name"), "loss": cfg.loss.name,
+              "best_checkpoint": best or None, "epochs": trainer.current_epoch, "global_step": trainer.global_step,
+              "metrics": metrics}
+    if cfg.get("export") and best:
+        net.load_state_dict(network_state(load_checkpoint(best)))
+        result["export"] = export_network(net, run_dir / "export", Path(best))["max_abs_difference_to_eager"]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
+    shown = {k: round(v, 5) for k, v in metrics.items() if k.endswith(("/epe", "zero_epe", "/photometric"))}
+    print(f"RUN_DIR {run_dir}\n  model {result['model']}, loss {result['loss']}, epochs {result['epochs']}, "
+          f"steps {result['global_step']}\n  {shown}\n  best checkpoint {best or '-'}")
+    return result
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+def main(cfg: DictConfig) -> float | None:
+    result = train(cfg)
+    value = result.get("metrics", result).get("val/epe")
+    return float(value) if value is not None else None  # the objective of hyper-parameter sweeps
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,223 @@
+"""The training platform, LHT style: composed configs in tmp_path, fast dev runs, resume, sweeps, export."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import open_dict
+
+from posenet_lab.configs import compose
+from posenet_lab.data import ensure_generated
+from posenet_lab.models.export import example_inputs, onnx_session, run_onnx
+from posenet_lab.models.paper import ALIASES
+from posenet_lab.summary import model_names
+from posenet_lab.train import ConfigError, train
+from posenet_lab.training import NonFiniteLossError
+from posenet_lab.training.run_export import RunError, load_network
+
+REPO = Path(__file__).resolve().parents[1]
+SIZES = {"train": 24, "val": 8, "test": 8}
+
+
+@pytest.fixture(scope="session")
+def tiny_data(tmp_path_factory) -> Path:
+    """A small native data set of the quick preset (24 / 8 / 8 pairs), generated once per session."""
+    root = tmp_path_factory.mktemp("data")
+    for split, size in SIZES.items():
+        ensure_generated("quick", root / split, split, seed=0, workers=1, num_pairs=size)
+    return root
+
+
+def make_cfg(tmp_path: Path, data_root: Path, *overrides: str):
+    base = [
+        f"data.root={data_root}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: {SIZES['val']}, test: {SIZES['test']}}}",
+        "data.batch_size=2",
+        "data.num_workers=0",
+        f"paths.log_dir={tmp_path / 'logs'}",
+        "callbacks=no_progress",
+        "logger=csv",
+        "trainer.enable_progress_bar=false",
+        "trainer.accelerator=cpu",
+    ]
+    cfg = compose("train", base + list(overrides), return_hydra_config=True)
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(tmp_path / "run")
+        cfg.hydra.runtime.output_dir = str(tmp_path / "run")
+        cfg.hydra.job.num = 0
+    HydraConfig().set_config(cfg)
+    return cfg
+
+
+def short(*overrides: str) -> list[str]:
+    return ["trainer.max_epochs=1", "trainer.limit_train_batches=2", "trainer.limit_val_batches=1",
+            "trainer.limit_test_batches=1", *overrides]
+
+
+def test_train_config_composes_with_every_group():
+    cfg = compose("train", ["model=pyramid4", "loss=photometric"])
+    assert set(cfg) >= {"data", "model", "loss", "optimizer", "trainer", "callbacks", "logger", "paths"}
+    assert cfg.optimizer.lr == 2e-4 and list(cfg.optimizer.betas) == [0.9, 0.999]
+    assert list(cfg.optimizer.milestones) == [5, 10, 15, 20] and cfg.trainer.max_epochs == 25
+    assert cfg.data.batch_size == 16 and cfg.bidirectional
+
+
+CASES = [(m, "tilt") if m.startswith("table4") else (m, loss)
+         for m in model_names() if m not in ALIASES for loss in ("photometric", "supervised")]
+CASES = sorted(set(CASES))
+
+
+@pytest.mark.parametrize("model,loss", CASES)
+def test_fast_dev_run(model, loss, tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, f"model={model}", f"loss={loss}", "debug=fdr")
+    result = train(cfg)
+    assert result["global_step"] == 1
+    assert result["metrics"]["train/loss"] > 0 and result["metrics"]["val/epe"] > 0
+
+
+def test_train_test_export_round_trip(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "loss=supervised", *short())
+    result = train(cfg)
+    run = Path(result["run_dir"])
+    assert (run / "checkpoints" / "last.ckpt").exists()
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert {"val/epe", "test/epe", "test/epe_std_x", "test/zero_epe"} <= set(metrics["metrics"])
+    assert metrics["export"]["onnx"] <= 1e-4
+    for name in ("model.onnx", "model.pt2", "model.torchscript.pt", "README.md", "io.json"):
+        assert (run / "export" / name).exists(), name
+    # Rebuilt from the run's own saved config: four blocks of table1_row8, not the default icstn3.
+    (run / ".hydra").mkdir(exist_ok=True)
+    from omegaconf import OmegaConf
+
+    OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
+    net, checkpoint = load_network(run)
+    assert len(net.blocks) == 4 and checkpoint.suffix == ".ckpt"
+    inputs = example_inputs(net, batch=3)
+    with torch.no_grad():
+        eager = net(*inputs).numpy()
+    onnx_out = run_onnx(onnx_session(run / "export" / "model.onnx"), *inputs)
+    assert abs(onnx_out - eager).max() <= 1e-4
+    program = torch.export.load(str(run / "export" / "model.pt2")).module()
+    assert torch.allclose(program(*inputs), torch.from_numpy(eager), atol=1e-5)
+
+
+def test_export_cli_uses_the_run_config(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "model=table2_row6", "loss=photometric", *short("export=false", "test=false"))
+    run = Path(train(cfg)["run_dir"])
+    from omegaconf import OmegaConf
+
+    (run / ".hydra").mkdir(exist_ok=True)
+    OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
+    out = subprocess.run([sys.executable, "-m", "posenet_lab.export", f"run={run}", f"out={tmp_path / 'exp'}"],
+                         capture_output=True, text=True, cwd=REPO, timeout=300, check=False)
+    assert out.returncode == 0, out.stderr[-2000:]
+    io = json.loads((tmp_path / "exp" / "io.json").read_text())
+    assert io["model"] == "table2_row6" and io["image_size"] == [224, 320]
+
+
+def test_resume_continues_the_global_step(tmp_path, tiny_data):
+    first = train(make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", *short("export=false", "test=false")))
+    last = Path(first["run_dir"]) / "checkpoints" / "last.ckpt"
+    assert first["global_step"] == 2
+    resumed = train(make_cfg(tmp_path / "b", tiny_data, "model=table1_row8", f"ckpt_path={last}",
+                             *short("trainer.max_epochs=2", "export=false", "test=false")))
+    assert resumed["global_step"] == 4 and resumed["epochs"] == 2
+
+
+def test_missing_and_corrupt_checkpoints_are_named(tmp_path, tiny_data):
+    with pytest.raises(RunError, match="nothing.ckpt"):
+        train(make_cfg(tmp_path, tiny_data, f"ckpt_path={tmp_path / 'nothing.ckpt'}", *short()))
+    corrupt = tmp_path / "corrupt.ckpt"
+    corrupt.write_bytes(b"not a checkpoint")
+    with pytest.raises(RunError, match="corrupt.ckpt"):
+        train(make_cfg(tmp_path, tiny_data, f"ckpt_path={corrupt}", *short()))
+    with pytest.raises(RunError, match="not a training run folder"):
+        load_network(tmp_path)
+
+
+def test_nan_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path, tiny_data):
+    first = train(make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", *short("export=false", "test=false")))
+    last = Path(first["run_dir"]) / "checkpoints" / "last.ckpt"
+    before = last.read_bytes()
+    cfg = make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", "loss.epsilon=.nan", f"ckpt_path={last}",
+                   *short("trainer.max_epochs=2", "export=false", "test=false"))
+    with pytest.raises(NonFiniteLossError, match="training loss is nan"):
+        train(cfg)
+    assert last.read_bytes() == before
+
+
+def test_image_size_mismatch_fails_before_any_work(tmp_path):
+    cfg = make_cfg(tmp_path, tmp_path / "never_generated", "model.image_size=[112,160]", *short())
+    with pytest.raises(ConfigError, match="images of 224x320 but model 'icstn3' is built for 112x160"):
+        train(cfg)
+    assert not (tmp_path / "never_generated").exists()
+
+
+def test_loss_that_does_not_fit_the_model_fails_early(tmp_path):
+    cfg = make_cfg(tmp_path, tmp_path / "never", "model=table4_row1", "loss=photometric", *short())
+    with pytest.raises(ConfigError, match="tilt networks"):
+        train(cfg)
+
+
+def test_missing_real_data_names_the_path(tmp_path):
+    cfg = make_cfg(tmp_path, tmp_path / "no_such_data", "data=native", *short())
+    with pytest.raises(FileNotFoundError, match="no_such_data/train"):
+        train(cfg)
+
+
+def test_unknown_config_name_is_refused():
+    with pytest.raises(Exception, match="resnet50"):
+        compose("train", ["model=resnet50"])
+
+
+def test_quickstart_loss_decreases(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "experiment=quickstart", f"data.root={tiny_data}",
+                   "trainer.max_epochs=4", "trainer.limit_val_batches=1", "trainer.log_every_n_steps=1",
+                   "data.batch_size=4", "test=false", "export=false", "figure_every_n_epochs=2")
+    train(cfg)
+    with open(tmp_path / "run" / "csv" / "metrics.csv") as f:
+        losses = [float(row["train/loss"]) for row in csv.DictReader(f) if row.get("train/loss")]
+    assert len(losses) >= 20
+    assert sum(losses[-6:]) / 6 < 0.8 * sum(losses[:6]) / 6
+    assert (tmp_path / "run" / "figures" / "epoch_0000.png").exists()
+
+
+def run_train(*args: str, env=None, timeout=600):
+    return subprocess.run([sys.executable, "-m", "posenet_lab.train", *args], capture_output=True, text=True,
+                          cwd=REPO, timeout=timeout, env=env, check=False)
+
+
+def test_multirun_sweep_with_the_joblib_launcher(tmp_path, tiny_data):
+    result = run_train(
+        "-m", "model=table1_row8,table2_row6", "loss=photometric,supervised", "debug=fdr",
+        f"data.root={tiny_data}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}",
+        "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
+        "trainer.enable_progress_bar=false", f"paths.log_dir={tmp_path}", "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir() and p.name.isdigit())
+    assert jobs == ["0", "1", "2", "3"]
+    for job in jobs:
+        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
+
+
+def test_wandb_logs_offline_without_an_api_key(tmp_path, tiny_data):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("WANDB")}
+    env["HOME"] = str(tmp_path)  # no ~/.netrc login
+    result = run_train(
+        "debug=fdr", "logger=wandb", f"data.root={tiny_data}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2", "data.num_workers=0",
+        "callbacks=no_progress", "trainer.enable_progress_bar=false", f"hydra.run.dir={tmp_path / 'run'}",
+        env=env,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert list((tmp_path / "run" / "wandb").glob("offline-run-*"))
