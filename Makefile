@@ -19,11 +19,10 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 install: $(STAMP)
 
-# The main job on the embedded default data: generate a small data set, then inspect it.
+# The main job on the embedded default data: train experiment=quickstart (the data are generated on first use),
+# test the best checkpoint, export it (ONNX, torch.export, TorchScript) and print RUN_DIR.
 demo: $(STAMP)
-	$(BIN)/python -m data_gen.generate data_gen=quick split=train out=outputs/data/quick/train
-	$(BIN)/python -m data_gen.inspect root=outputs/data/quick/train
-	@echo "demo: statistics in outputs/data/quick/train/stats.json, pictures in outputs/data/quick/train/preview.png"
+	$(BIN)/python -m posenet_lab.train experiment=quickstart
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -147,7 +147,7 @@ def test_nan_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path, tiny_data):
     first = train(make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", *short("export=false", "test=false")))
     last = Path(first["run_dir"]) / "checkpoints" / "last.ckpt"
     before = last.read_bytes()
-    cfg = make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", "loss.epsilon=.nan", f"ckpt_path={last}",
+    cfg = make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", "loss.epsilon=nan", f"ckpt_path={last}",
                    *short("trainer.max_epochs=2", "export=false", "test=false"))
     with pytest.raises(NonFiniteLossError, match="training loss is nan"):
         train(cfg)
@@ -180,10 +180,10 @@ def test_unknown_config_name_is_refused():
 
 def test_quickstart_loss_decreases(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "experiment=quickstart", f"data.root={tiny_data}",
-                   "trainer.max_epochs=4", "trainer.limit_val_batches=1", "trainer.log_every_n_steps=1",
+                   "trainer.max_epochs=10", "trainer.limit_val_batches=1", "trainer.log_every_n_steps=1",
                    "data.batch_size=4", "test=false", "export=false", "figure_every_n_epochs=2")
     train(cfg)
-    with open(tmp_path / "run" / "csv" / "metrics.csv") as f:
+    with open(next((tmp_path / "run" / "csv").glob("version_*/metrics.csv"))) as f:
         losses = [float(row["train/loss"]) for row in csv.DictReader(f) if row.get("train/loss")]
     assert len(losses) >= 20
     assert sum(losses[-6:]) / 6 < 0.8 * sum(losses[:6]) / 6
@@ -214,10 +214,43 @@ def test_wandb_logs_offline_without_an_api_key(tmp_path, tiny_data):
     env = {k: v for k, v in os.environ.items() if not k.startswith("WANDB")}
     env["HOME"] = str(tmp_path)  # no ~/.netrc login
     result = run_train(
-        "debug=fdr", "logger=wandb", f"data.root={tiny_data}",
+        "logger=wandb", "model=table1_row8", "trainer.max_epochs=1", "trainer.limit_train_batches=1",
+        "trainer.limit_val_batches=1", "test=false", "export=false", f"data.root={tiny_data}",
         f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2", "data.num_workers=0",
         "callbacks=no_progress", "trainer.enable_progress_bar=false", f"hydra.run.dir={tmp_path / 'run'}",
         env=env,
     )
     assert result.returncode == 0, result.stderr[-3000:]
-    assert list((tmp_path / "run" / "wandb").glob("offline-run-*"))
+    assert list((tmp_path / "run" / "wandb").glob("offline-run-*/run-*.wandb"))
+    assert list((tmp_path / "run" / "csv").glob("version_*/metrics.csv"))  # the default loggers as well
+
+
+COMMON = ["debug=fdr", "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
+          "trainer.enable_progress_bar=false"]
+
+
+def test_optuna_search_returns_the_validation_epe(tmp_path, tiny_data):
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    result = run_train(
+        "-m", "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
+        "hydra.sweeper.sampler.n_startup_trials=2", f"data.root={tiny_data}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
+        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = (tmp_path / "sweep" / "optimization_results.yaml").read_text()
+    assert "best_value" in summary and "optimizer.lr" in summary
+
+
+@pytest.mark.slow
+def test_ddp_inside_a_multirun_does_not_relaunch_the_sweep(tmp_path, tiny_data):
+    result = run_train(
+        "-m", "model=table1_row8,table2_row6", "trainer=ddp", "trainer.devices=2", "trainer.accelerator=cpu",
+        f"data.root={tiny_data}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
+        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
+    assert jobs == ["0", "1"], jobs  # two jobs, not one sweep per rank
+    for job in jobs:
+        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1

@@ -2,4 +2,4 @@ csv:
   _target_: lightning.pytorch.loggers.CSVLogger
   save_dir: ${paths.output_dir}
   name: csv
-  version: ""
+  version: null   # version_N: a resumed run never overwrites earlier logs

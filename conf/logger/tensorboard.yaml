@@ -2,5 +2,5 @@ tensorboard:
   _target_: lightning.pytorch.loggers.TensorBoardLogger
   save_dir: ${paths.output_dir}/tensorboard
   name: null
-  version: ""
+  version: null   # version_N: a resumed run never overwrites earlier logs
   default_hp_metric: false

@@ -8,3 +8,8 @@ check_val_every_n_epoch: 1
 log_every_n_steps: 10
 deterministic: false
 enable_progress_bar: true
+max_steps: -1
+limit_train_batches: null   # a fraction or a number of batches (smoke tests)
+limit_val_batches: null
+limit_test_batches: null
+fast_dev_run: false

@@ -128,21 +128,28 @@ class PoseNetModule(L.LightningModule):
     def test_step(self, batch: dict, batch_idx: int) -> None:
         self._evaluate(batch, batch_idx, "test")
 
+    def _gathered(self, parts: list[Tensor]) -> Tensor:
+        """The epoch's rows from every process (DDP shards the validation set)."""
+        rows = torch.cat(parts)
+        if self.trainer is not None and self.trainer.world_size > 1:
+            rows = self.all_gather(rows.to(self.device)).flatten(0, 1).cpu()
+        return rows
+
     def _epoch_metrics(self, stage: str) -> dict[str, float]:
         if not self._val_epe:
             return {}
-        errors = torch.cat(self._val_epe)
+        errors = self._gathered(self._val_epe)
         metrics = {}
         if isinstance(self.net, TiltNet):
             for k, axis in enumerate(("roll", "pitch")):
                 metrics[f"{stage}/tilt_std_{axis}"] = float(errors[:, k].std()) if len(errors) > 1 else 0.0
                 metrics[f"{stage}/tilt_median_abs_{axis}"] = float(errors[:, k].abs().median())
             metrics[f"{stage}/epe"] = float(errors.square().mean(0).sqrt().mean())
-            metrics[f"{stage}/zero_epe"] = float(torch.cat(self._val_zero).square().mean(0).sqrt().mean())
+            metrics[f"{stage}/zero_epe"] = float(self._gathered(self._val_zero).square().mean(0).sqrt().mean())
         else:
             metrics.update({f"{stage}/{k}": v for k, v in epe_summary(errors).items()})
-            metrics[f"{stage}/zero_epe"] = epe_summary(torch.cat(self._val_zero))["epe"]
-            photometric = torch.cat(self._val_photometric)
+            metrics[f"{stage}/zero_epe"] = epe_summary(self._gathered(self._val_zero))["epe"]
+            photometric = self._gathered(self._val_photometric)
             before = photometric[photometric[:, 0] == 0, 1]
             after = photometric[photometric[:, 0] != 0, 1]
             metrics[f"{stage}/photometric_derotated"] = float(before.mean())
@@ -155,12 +162,13 @@ class PoseNetModule(L.LightningModule):
     def on_validation_epoch_end(self) -> None:
         metrics = self._epoch_metrics("val")
         if metrics:
+            # Every process holds the same gathered values; sync_dist only keeps Lightning's bookkeeping honest.
             epe = metrics.pop("val/epe")
-            self.log_dict(metrics)
-            self.log("val/epe", epe, prog_bar=True)
+            self.log_dict(metrics, sync_dist=True)
+            self.log("val/epe", epe, prog_bar=True, sync_dist=True)
 
     def on_test_epoch_end(self) -> None:
-        self.log_dict(self._epoch_metrics("test"))
+        self.log_dict(self._epoch_metrics("test"), sync_dist=True)
 
     # ----------------------------------------------------------------------------------------------------------
 
