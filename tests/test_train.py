@@ -254,3 +254,31 @@ def test_ddp_inside_a_multirun_does_not_relaunch_the_sweep(tmp_path, tiny_data):
     assert jobs == ["0", "1"], jobs  # two jobs, not one sweep per rank
     for job in jobs:
         assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
+
+
+def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
+    result = run_train(
+        "-m", "model=table1_row8", "loss=photometric,supervised", "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=10", f"data.root={tiny_data}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
+        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    for job in ("0", "1"):
+        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
+
+
+def test_bf16_autocast_trains(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "model=pyramid4", "trainer.precision=bf16-mixed", "debug=fdr")
+    result = train(cfg)
+    assert torch.isfinite(torch.tensor(result["metrics"]["train/loss"]))
+
+
+def test_posenet_planar_folders_train(tmp_path, planar_fixture_root):
+    root = tmp_path / "planar"
+    root.mkdir()
+    for split in ("train", "val", "test"):
+        (root / split).symlink_to(planar_fixture_root / "train", target_is_directory=True)
+    cfg = make_cfg(tmp_path, root, "data=planar", "model=table1_row8", "loss=photometric", "debug=fdr")
+    result = train(cfg)
+    assert result["global_step"] == 1 and result["metrics"]["val/epe"] > 0
