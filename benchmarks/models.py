@@ -26,9 +26,20 @@ from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
 from posenet_lab.geometry import both_directions
-from posenet_lab.losses import charbonnier, photometric_loss, stage_weights, weighted_sum
+from posenet_lab.losses import (
+    charbonnier,
+    photometric_loss,
+    stage_weights,
+    weighted_sum,
+)
 from posenet_lab.models import PoseNet
-from posenet_lab.models.export import example_inputs, export_onnx, export_program, export_torchscript, onnx_session
+from posenet_lab.models.export import (
+    example_inputs,
+    export_onnx,
+    export_program,
+    export_torchscript,
+    onnx_session,
+)
 
 PAPER_ROWS = [f"table1_row{i}" for i in range(1, 9)] + [f"table2_row{i}" for i in range(1, 7)]
 PAPER_ROWS += ["table4_row1", "table4_row2"]

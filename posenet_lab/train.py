@@ -20,7 +20,11 @@ from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import compose
 from posenet_lab.training import PoseNetModule
-from posenet_lab.training.run_export import export_network, load_checkpoint, network_state
+from posenet_lab.training.run_export import (
+    export_network,
+    load_checkpoint,
+    network_state,
+)
 
 log = logging.getLogger(__name__)
 

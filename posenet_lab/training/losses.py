@@ -6,7 +6,12 @@ from dataclasses import dataclass
 
 from torch import Tensor
 
-from posenet_lab.losses import charbonnier, photometric_loss, stage_weights, weighted_sum
+from posenet_lab.losses import (
+    charbonnier,
+    photometric_loss,
+    stage_weights,
+    weighted_sum,
+)
 
 LOSSES = ("supervised", "photometric", "tilt")
 

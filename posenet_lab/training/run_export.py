@@ -56,7 +56,7 @@ def load_checkpoint(path: str | Path) -> dict:
     """``torch.load(weights_only=True)``; a file that is not a checkpoint gives an error naming it."""
     try:
         checkpoint = torch.load(str(path), map_location="cpu", weights_only=True)
-    except Exception as error:  # torch raises several types for truncated or foreign files
+    except Exception as error:  # noqa: BLE001 - torch raises several types for truncated or foreign files
         raise RunError(f"checkpoint {str(path)!r} cannot be read ({type(error).__name__}: {error})") from None
     if not isinstance(checkpoint, dict) or "state_dict" not in checkpoint:
         raise RunError(f"{str(path)!r} is not a Lightning checkpoint (no state_dict)")

@@ -1,0 +1,194 @@
+"""The paper's evaluation protocol: ``python -m posenet_lab.evaluate run=RUN_DIR data.root=DIR``.
+
+Evaluates a trained network (eager, ONNX Runtime or a ``torch.export`` program) and feature-based baselines on
+any data set, with optional IMU noise and prior pose; writes ``metrics.json`` (a top-level entry per method:
+``network``, ``zero`` and each baseline) and ``predictions.npz`` into ``RUN_DIR/eval/<data set>/``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from pathlib import Path
+
+import hydra
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from torch.utils.data import DataLoader
+
+from posenet_lab.baselines import FeatureBaseline, available
+from posenet_lab.data import PairDataset
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.metrics.evaluation import method_metrics
+from posenet_lab.training.run_export import RunError, load_network, run_config
+
+log = logging.getLogger(__name__)
+BACKENDS = ("torch", "onnx", "torch_export")
+
+
+class EvaluationError(ValueError):
+    """A setting or input the evaluation cannot use (the message names it)."""
+
+
+def dataset_name(root: Path) -> str:
+    return f"{root.parent.name}_{root.name}" if root.parent.name else root.name
+
+
+def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, generator: torch.Generator) -> torch.Tensor:
+    """The pose the methods are given: IMU angles with noise, translation zero or a (noisy) truth prior."""
+    pose = homo8.clone()
+    if cfg.attitude_noise_deg:
+        noise = torch.randn(pose.shape[0], 5, generator=generator, dtype=pose.dtype)
+        pose[:, :5] += math.radians(float(cfg.attitude_noise_deg)) * noise
+    if cfg.prior == "zero":
+        pose[:, 5:] = 0
+    elif cfg.prior == "truth":
+        pose[:, 5:] += float(cfg.prior_noise) * torch.randn(pose.shape[0], 3, generator=generator, dtype=pose.dtype)
+    else:
+        raise EvaluationError(f"prior={cfg.prior!r} is unknown; use zero or truth")
+    return pose
+
+
+def network_runner(run_dir: Path, cfg: DictConfig, workdir: Path):
+    """``(img1, img2, pose) -> t (B, 3)`` numpy for the chosen backend, and the network (for its image size)."""
+    net, checkpoint = load_network(run_dir, cfg.ckpt)
+    if cfg.backend == "torch":
+        def run(img1, img2, pose):
+            with torch.inference_mode():
+                return net(img1, img2, pose).numpy()
+    elif cfg.backend == "onnx":
+        from posenet_lab.models.export import export_onnx, onnx_session, run_onnx
+
+        session = onnx_session(export_onnx(net, workdir / "model.onnx"))
+
+        def run(img1, img2, pose):
+            return run_onnx(session, img1, img2, pose)
+    elif cfg.backend == "torch_export":
+        from posenet_lab.models.export import export_program
+
+        program = export_program(net, workdir / "model.pt2").module()
+
+        def run(img1, img2, pose):
+            with torch.no_grad():
+                return program(img1, img2, pose).numpy()
+    else:
+        raise EvaluationError(f"backend={cfg.backend!r} is unknown; expected one of {BACKENDS}")
+    return run, net, checkpoint
+
+
+def evaluate(cfg: DictConfig) -> dict:
+    """Run every method over the data set; returns the metrics written to ``metrics.json``."""
+    if cfg.backend not in BACKENDS:
+        raise EvaluationError(f"backend={cfg.backend!r} is unknown; expected one of {BACKENDS}")
+    names = list(cfg.baselines or [])
+    unknown = [n for n in names if n not in available()]
+    if unknown:
+        raise EvaluationError(f"unknown baselines {unknown}; available: {', '.join(available())}"
+                              + (" (SURF is non-free: no pip wheel of OpenCV ships it)" if "surf" in unknown else ""))
+    root = Path(cfg.data.root)
+    dataset = PairDataset(root, cfg.data.format, cfg.data.target)
+    run_dir = Path(cfg.run) if cfg.run else None
+    name = cfg.data.name or dataset_name(root)
+    out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)
+    out.mkdir(parents=True, exist_ok=True)
+
+    runner, net, checkpoint = None, None, None
+    if run_dir is not None:
+        if not (run_dir / "checkpoints").exists():
+            raise RunError(f"run folder {str(run_dir)!r} has no checkpoints/ folder (train it first)")
+        runner, net, checkpoint = network_runner(run_dir, cfg, out)
+        if tuple(dataset.image_hw) != tuple(net.image_hw):
+            raise EvaluationError(
+                f"data.root={str(root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} but the run's "
+                f"model {net.name!r} takes {net.image_hw[0]}x{net.image_hw[1]}"
+            )
+    height, width = dataset.image_hw
+    K = Intrinsics(width=width, height=height, fx=(width - 1) / 2, fy=(width - 1) / 2, cx=(width - 1) / 2,
+                   cy=(height - 1) / 2).matrix().numpy()
+    if run_dir is not None:
+        K = net.K.double().numpy()
+    limit = int(cfg.data.limit) if cfg.data.limit else len(dataset)
+    indices = list(range(min(limit, len(dataset))))
+    loader = DataLoader(torch.utils.data.Subset(dataset, indices), batch_size=int(cfg.batch_size), shuffle=False)
+
+    generator = torch.Generator().manual_seed(int(cfg.seed))
+    baselines = {n: FeatureBaseline(n, bool(cfg.equalize), int(cfg.max_matches), float(cfg.ransac.threshold_px),
+                                    int(cfg.ransac.iterations), int(cfg.seed)) for n in names}
+    truth, inputs, index = [], [], []
+    predictions = {"network": [], **{n: [] for n in names}}
+    failures = {n: [] for n in names}
+    seconds = {"network": [], **{n: [] for n in names}}
+    for batch in loader:
+        pose = noisy_inputs(batch["homo8"].double(), cfg, generator).float()
+        truth.append(batch["homo8"].double().numpy())
+        inputs.append(pose.numpy())
+        index.append(batch["index"].numpy())
+        if runner is not None:
+            start = time.perf_counter()
+            predictions["network"].append(runner(batch["img1"], batch["img2"], pose))
+            seconds["network"].append((time.perf_counter() - start, len(pose)))
+        img1 = (batch["img1"][:, 0] * 255).round().to(torch.uint8).numpy()
+        img2 = (batch["img2"][:, 0] * 255).round().to(torch.uint8).numpy()
+        for n, baseline in baselines.items():
+            for i in range(len(pose)):
+                start = time.perf_counter()
+                estimate = baseline.estimate(img1[i], img2[i], pose[i].double().numpy(), K)
+                seconds[n].append((time.perf_counter() - start, 1))
+                predictions[n].append(estimate.t_cam2[None])
+                failures[n].append(not estimate.ok)
+    truth_all = np.concatenate(truth)
+    window = int(cfg.window)
+    results: dict = {"data": str(root), "pairs": len(truth_all), "target": cfg.data.target,
+                     "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": cfg.prior, "window": window}
+    arrays = {"homo8_true": truth_all, "pose_input": np.concatenate(inputs), "index": np.concatenate(index)}
+    methods = {"zero": (np.zeros((len(truth_all), 3)), None, None)}
+    if runner is not None:
+        methods["network"] = (np.concatenate(predictions["network"]), None, seconds["network"])
+        results["run"] = str(run_dir)
+        results["checkpoint"] = str(checkpoint)
+        results["backend"] = cfg.backend
+    for n in names:
+        methods[n] = (np.concatenate(predictions[n]), np.array(failures[n]), seconds[n])
+    for method, (t_pred, failed, timing) in methods.items():
+        results[method] = method_metrics(t_pred, truth_all, failed, timing, window)
+        arrays[f"t_{method}"] = t_pred
+        if failed is not None:
+            arrays[f"failed_{method}"] = failed
+    if cfg.plots is True or (cfg.plots == "auto" and cfg.data.format == "native" and _is_sweep(root)):
+        from posenet_lab.reporting.sweep_plots import sweep_plots
+
+        results["plots"] = [str(p) for p in sweep_plots(root, arrays, methods, out, window)]
+    np.savez_compressed(out / "predictions.npz", **arrays)
+    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+    log.info("wrote %s", out / "metrics.json")
+    print(f"EVAL_DIR {out}")
+    for method in methods:
+        r = results[method]
+        print(f"  {method:10s} std {np.round(r['epe_std'], 5).tolist()}  median|e| "
+              f"{np.round(r['epe_median_abs'], 5).tolist()}  inliers {r['inlier_rate']:.3f}  "
+              f"failures {r['failure_rate']:.3f}")
+    return results
+
+
+def _is_sweep(root: Path) -> bool:
+    try:
+        import zarr
+
+        config = zarr.open_group(str(root), mode="r").attrs.get("config", {})
+        return str(config.get("data_gen", {}).get("name", "")).endswith("sweep")
+    except Exception:  # noqa: BLE001 - a folder without readable attributes is simply not a sweep
+        return False
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+def main(cfg: DictConfig) -> None:
+    if cfg.run:
+        run_config(cfg.run)  # fails early, naming the folder, when it is not a run
+    evaluate(cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,189 @@
+"""Review runs: ``python -m posenet_lab.report runs=DIR1,DIR2 out=DIR``.
+
+Collects every run's config, ``metrics.json``, evaluations (``RUN_DIR/eval/*/metrics.json``), parameter count and
+receptive fields into ``report.md`` and a self-contained ``report.html`` (tables in the shape of the paper's Tables
+I-III, one row per run, and the evaluation plots embedded). A sweep folder stands for all its jobs.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import sys
+from pathlib import Path
+
+from hydra.utils import instantiate
+
+from posenet_lab.models.describe import count_parameters
+from posenet_lab.models.paper import format_millions, format_receptive_fields
+from posenet_lab.training.run_export import RunError, run_config
+
+
+def find_runs(paths: list[Path]) -> list[Path]:
+    """Run folders (with ``.hydra/config.yaml``) at or directly below each path (a sweep's job folders)."""
+    runs = []
+    for path in paths:
+        if not path.exists():
+            raise RunError(f"{str(path)!r} does not exist")
+        if (path / ".hydra" / "config.yaml").exists():
+            runs.append(path)
+        else:
+            jobs = sorted((p for p in path.iterdir() if (p / ".hydra" / "config.yaml").exists()),
+                          key=lambda p: (len(p.name), p.name))
+            if not jobs:
+                raise RunError(f"{str(path)!r} is neither a training run nor a sweep of runs")
+            runs += jobs
+    return runs
+
+
+def layers_text(model_cfg) -> str:
+    """The tables' "Num. Conv. / Kernel / Stride" for each block, e.g. ``5/ 7,5/ 4,2`` (``; `` between blocks)."""
+    blocks = model_cfg.get("blocks") or [model_cfg.get("block")]
+    parts = []
+    for block in blocks:
+        if block.get("kind", "conv") == "conv":
+            k, s = block["kernels"], block["strides"]
+            text = f"{len(k) + (1 if block.get('head') == 'mean' else 0)}/ {k[0]},{k[1] if len(k) > 1 else '-'}/ " \
+                   f"{s[0]},{s[1] if len(s) > 1 else '-'}"
+        else:
+            text = block["kind"]
+        parts += [text] * int(block.get("repeat", 1))
+    prefix = ""
+    if model_cfg.get("extractor"):
+        e = model_cfg["extractor"]
+        prefix = f"[FPE: {len(e['kernels'])}/ {e['kernels'][0]},{e['kernels'][1]}/ {e['strides'][0]},{e['strides'][1]}] + "
+    return prefix + "; ".join(parts)
+
+
+def collect(run: Path) -> dict:
+    cfg = run_config(run)
+    net = instantiate(cfg.model)
+    metrics_path = run / "metrics.json"
+    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+    evaluations = {}
+    for path in sorted((run / "eval").glob("*/metrics.json")):
+        evaluations[path.parent.name] = json.loads(path.read_text())
+    return {
+        "run": str(run),
+        "model": cfg.model.get("name"),
+        "loss": cfg.loss.name,
+        "weights": cfg.loss.get("weights"),
+        "target": cfg.data.get("target"),
+        "blocks": len(net.blocks),
+        "layers": layers_text(cfg.model),
+        "params": count_parameters(net),
+        "receptive_fields": format_receptive_fields(net.receptive_fields()),
+        "metrics": metrics.get("metrics", {}),
+        "evaluations": evaluations,
+        "plots": [str(p) for p in sorted((run / "eval").glob("*/*.png"))],
+    }
+
+
+def _triple(values, scale=1e3) -> str:
+    return "(" + ", ".join(f"{v * scale:.2f}" for v in values) + ")" if values else "–"
+
+
+def _network_stats(row: dict) -> tuple[str, str, str]:
+    """Inlier rate, EPE std and median |EPE| (×1e-3): the first evaluation's network entry, else the test metrics."""
+    for evaluation in row["evaluations"].values():
+        if "network" in evaluation:
+            n = evaluation["network"]
+            return f"{100 * n['inlier_rate']:.2f}", _triple(n["epe_std"]), _triple(n["epe_median_abs"])
+    m = row["metrics"]
+    std = [m.get(f"test/epe_std_{a}") for a in "xyz"]
+    median = [m.get(f"test/epe_median_abs_{a}") for a in "xyz"]
+    return "–", _triple(std) if None not in std else "–", _triple(median) if None not in median else "–"
+
+
+def tables(rows: list[dict]) -> str:
+    out = ["## Table I shape: networks", "",
+           "| run | network | blocks | conv/ kernel/ stride | params | RF | loss (weights) | inlier rate (%) | "
+           "EPE std (1e-3) | median abs EPE (1e-3) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(rows):
+        inl, std, med = _network_stats(r)
+        out.append(f"| {i} | {r['model']} | {r['blocks']} | {r['layers']} | {format_millions(r['params'])} | "
+                   f"{r['receptive_fields']} | {r['loss']} ({r['weights']}) | {inl} | {std} | {med} |")
+    out += ["", "## Table II shape: pyramids", "", "| run | network | layers/ kernel/ stride | params | receptive field | "
+            "EPE std (1e-3) |", "|---|---|---|---|---|---|"]
+    for i, r in enumerate(rows):
+        out.append(f"| {i} | {r['model']} | {r['layers']} | {format_millions(r['params'])} | {r['receptive_fields']} | "
+                   f"{_network_stats(r)[1]} |")
+    out += ["", "## Table III shape: supervision", "", "| run | network | learning | labels | inlier rate (%) | "
+            "EPE std (1e-3) | median abs EPE (1e-3) |", "|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(rows):
+        inl, std, med = _network_stats(r)
+        learning = "self-supervised" if r["loss"] == "photometric" else r["loss"]
+        out.append(f"| {i} | {r['model']} | {learning} | {r['target']} | {inl} | {std} | {med} |")
+    comparisons = [(r, name, e) for r in rows for name, e in r["evaluations"].items()]
+    if comparisons:
+        out += ["", "## Evaluations: network against baselines", "", "| run | data | method | inlier rate (%) | "
+                "failure rate (%) | EPE std (1e-3) | median abs EPE (1e-3) | RMSE (1e-3) | pairs/s |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for r, name, e in comparisons:
+            i = rows.index(r)
+            for method, m in e.items():
+                if isinstance(m, dict) and "epe_std" in m:
+                    speed = f"{m['pairs_per_s']:.1f}" if m.get("pairs_per_s") else "–"
+                    out.append(f"| {i} | {name} | {method} | {100 * m['inlier_rate']:.1f} | "
+                               f"{100 * m['failure_rate']:.1f} | {_triple(m['epe_std'])} | "
+                               f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {speed} |")
+    out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`" for i, r in enumerate(rows)]
+    return "\n".join(out) + "\n"
+
+
+def markdown_to_html(markdown: str, plots: list[str]) -> str:
+    body, in_table = [], False
+    for line in markdown.splitlines():
+        if line.startswith("|"):
+            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            if set("".join(cells)) <= set("-"):
+                continue
+            if not in_table:
+                body.append("<table>")
+                in_table = True
+                body.append("<tr>" + "".join(f"<th>{c}</th>" for c in cells) + "</tr>")
+            else:
+                body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        if line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    if in_table:
+        body.append("</table>")
+    for plot in plots:
+        data = base64.b64encode(Path(plot).read_bytes()).decode()
+        body.append(f"<h3>{html.escape(plot)}</h3><img src='data:image/png;base64,{data}' style='max-width:100%'>")
+    style = "body{font-family:sans-serif;margin:2em} table{border-collapse:collapse} td,th{border:1px solid #ccc;" \
+            "padding:3px 8px;font-size:13px}"
+    return f"<!doctype html><html><head><meta charset='utf-8'><title>posenet_lab report</title><style>{style}" \
+           f"</style></head><body>{''.join(body)}</body></html>\n"
+
+
+def main(argv: list[str]) -> int:
+    options = dict(arg.split("=", 1) for arg in argv if "=" in arg)
+    if "runs" not in options or "out" not in options or set(options) - {"runs", "out"}:
+        raise SystemExit("usage: python -m posenet_lab.report runs=DIR[,DIR...] out=DIR")
+    paths = [Path(p.strip()) for p in options["runs"].strip("[]").split(",") if p.strip()]
+    try:
+        rows = [collect(run) for run in find_runs(paths)]
+    except RunError as error:
+        raise SystemExit(f"error: {error}") from None
+    out = Path(options["out"])
+    out.mkdir(parents=True, exist_ok=True)
+    markdown = "# posenet_lab report\n\n" + tables(rows)
+    (out / "report.md").write_text(markdown)
+    (out / "report.html").write_text(markdown_to_html(markdown, [p for r in rows for p in r["plots"]]))
+    (out / "runs.json").write_text(json.dumps(rows, indent=2) + "\n")
+    print(f"wrote {out / 'report.md'} and {out / 'report.html'} ({len(rows)} runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

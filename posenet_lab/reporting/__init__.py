@@ -1,0 +1,1 @@
+"""Plots and reports of evaluations and sweeps of runs."""
