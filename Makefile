@@ -33,6 +33,7 @@ test-all: $(STAMP)
 benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.data_gen
 	$(BIN)/python -m benchmarks.models
+	$(BIN)/python -m benchmarks.evaluate
 
 clean:
 	rm -rf $(VENV) outputs .pytest_cache

@@ -12,7 +12,9 @@ import os
 import time
 from collections import Counter
 
+import cv2
 import hydra
+import torch
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
@@ -44,6 +46,8 @@ def generate(cfg: DictConfig) -> dict:
     start_time = time.perf_counter()
     bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)
     if workers == 1:
+        # In this process: keep its thread settings for whatever runs after the generation (e.g. training).
+        threads = (torch.get_num_threads(), cv2.getNumThreads())
         init_worker(cfg, textures)
         results = map(generate_in_worker, work)
         pool = None
@@ -63,6 +67,9 @@ def generate(cfg: DictConfig) -> dict:
         finished = True
     finally:
         bar.close()
+        if pool is None:
+            torch.set_num_threads(threads[0])
+            cv2.setNumThreads(threads[1])
         if pool is not None:
             if finished:
                 pool.close()

@@ -292,3 +292,13 @@ def test_really_killed_process_resumes_with_every_sample_once(generate_cfg, tmp_
     a, b = read_all(reference), read_all(out)
     for name in a:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_in_process_generation_keeps_the_callers_threads(generate_cfg):
+    import torch
+
+    from data_gen.generate import generate
+
+    before = torch.get_num_threads()
+    generate(generate_cfg("num_pairs=4"))
+    assert torch.get_num_threads() == before
