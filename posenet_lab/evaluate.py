@@ -161,6 +161,8 @@ def evaluate(cfg: DictConfig) -> dict:
         from posenet_lab.reporting.sweep_plots import sweep_plots
 
         results["plots"] = [str(p) for p in sweep_plots(root, arrays, methods, out, window)]
+    if run_dir is not None and (run_dir / "tensorboard").exists():
+        log_to_tensorboard(run_dir / "tensorboard" / "eval", name, {m: results[m] for m in methods})
     np.savez_compressed(out / "predictions.npz", **arrays)
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")
@@ -171,6 +173,19 @@ def evaluate(cfg: DictConfig) -> dict:
               f"{np.round(r['epe_median_abs'], 5).tolist()}  inliers {r['inlier_rate']:.3f}  "
               f"failures {r['failure_rate']:.3f}")
     return results
+
+
+def log_to_tensorboard(log_dir: Path, data_name: str, methods: dict) -> None:
+    """The evaluation's numbers beside the run's training curves (``tensorboard --logdir RUN_DIR``)."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    with SummaryWriter(str(log_dir)) as writer:
+        for method, m in methods.items():
+            for key in ("epe_std", "epe_median_abs", "rmse"):
+                for axis, value in zip("xyz", m[key]):
+                    writer.add_scalar(f"eval/{data_name}/{method}/{key}_{axis}", value, 0)
+            writer.add_scalar(f"eval/{data_name}/{method}/inlier_rate", m["inlier_rate"], 0)
+            writer.add_scalar(f"eval/{data_name}/{method}/failure_rate", m["failure_rate"], 0)
 
 
 def _is_sweep(root: Path) -> bool:

@@ -122,7 +122,7 @@ def trained_run(tmp_path_factory, sharp_and_blurry):
             (data).mkdir(exist_ok=True)
             (data / split).symlink_to(sharp, target_is_directory=True)
     cfg = compose("train", [f"data.root={data}", "data=native", "model=table1_row8", "loss=supervised",
-                            "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
+                            "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress",
                             "trainer.enable_progress_bar=false", "trainer.max_epochs=1",
                             "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "test=false",
                             "export=false"], return_hydra_config=True)
@@ -150,6 +150,7 @@ def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend
         assert len(entry["epe_std"]) == len(entry["epe_median_abs"]) == len(entry["rmse"]) == 3
         assert 0 <= entry["inlier_rate"] <= 1 and 0 <= entry["failure_rate"] <= 1
     assert saved["network"]["pairs_per_s"] > 0 and result["backend"] == backend
+    assert list((trained_run / "tensorboard" / "eval").glob("events.out.tfevents.*"))  # beside the training curves
     predictions = np.load(out / "predictions.npz")
     assert predictions["t_network"].shape == (24, 3) and predictions["t_orb"].shape == (24, 3)
 

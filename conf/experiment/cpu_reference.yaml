@@ -1,7 +1,7 @@
 # @package _global_
 # The largest run that fits about one hour on the 2-core development machine (generation included):
 # 20,000 / 2,000 / 2,000 pairs of the paper's envelope, the paper's best feature-pyramid network (Table II
-# row 6), supervised on mid-exposure labels, 5 epochs with a shortened schedule. Results are in the README.
+# row 6), supervised on mid-exposure labels, 10 epochs with a shortened schedule. Results are in the README.
 defaults:
   - override /data: paper
   - override /model: table2_row6
@@ -16,9 +16,9 @@ data:
   num_pairs: {train: 20000, val: 2000, test: 2000}
 optimizer:
   lr: 5.0e-4
-  milestones: [3, 4]
+  milestones: [6, 8]
 trainer:
-  max_epochs: 5
+  max_epochs: 10
   enable_progress_bar: false
   log_every_n_steps: 50
 figure_every_n_epochs: 1
