@@ -21,8 +21,8 @@ from torch.utils.data import DataLoader
 
 from posenet_lab.baselines import FeatureBaseline, available
 from posenet_lab.data import PairDataset
-from posenet_lab.geometry import Intrinsics
 from posenet_lab.metrics.evaluation import method_metrics
+from posenet_lab.models.cascade_io import default_intrinsics
 from posenet_lab.training.run_export import RunError, load_network, run_config
 
 log = logging.getLogger(__name__)
@@ -105,11 +105,8 @@ def evaluate(cfg: DictConfig) -> dict:
                 f"data.root={str(root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} but the run's "
                 f"model {net.name!r} takes {net.image_hw[0]}x{net.image_hw[1]}"
             )
-    height, width = dataset.image_hw
-    K = Intrinsics(width=width, height=height, fx=(width - 1) / 2, fy=(width - 1) / 2, cx=(width - 1) / 2,
-                   cy=(height - 1) / 2).matrix().numpy()
-    if run_dir is not None:
-        K = net.K.double().numpy()
+    # The camera the network was built for, or the 90° camera of the data's image size for baselines alone.
+    K = net.K.double().numpy() if net is not None else default_intrinsics(dataset.image_hw, None).matrix().numpy()
     limit = int(cfg.data.limit) if cfg.data.limit else len(dataset)
     indices = list(range(min(limit, len(dataset))))
     loader = DataLoader(torch.utils.data.Subset(dataset, indices), batch_size=int(cfg.batch_size), shuffle=False)

@@ -10,15 +10,13 @@ import json
 import sys
 from pathlib import Path
 
+from posenet_lab.cli import parse_options
 from posenet_lab.training.run_export import RunError, export_network, load_network
 
 
 def main(argv: list[str]) -> int:
-    options = dict(arg.split("=", 1) for arg in argv if "=" in arg)
-    unknown = sorted(set(options) - {"run", "ckpt", "out"}) + [a for a in argv if "=" not in a]
-    if unknown or "run" not in options:
-        raise SystemExit(f"usage: python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|PATH] [out=DIR]"
-                         f"{'; unknown: ' + str(unknown) if unknown else ''}")
+    options, _ = parse_options(argv, "python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|PATH] [out=DIR]",
+                               allowed={"run", "ckpt", "out"}, required={"run"})
     run_dir = Path(options["run"])
     try:
         net, checkpoint = load_network(run_dir, options.get("ckpt", "best"))

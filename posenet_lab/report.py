@@ -15,6 +15,7 @@ from pathlib import Path
 
 from hydra.utils import instantiate
 
+from posenet_lab.cli import parse_options
 from posenet_lab.models.describe import count_parameters
 from posenet_lab.models.paper import format_millions, format_receptive_fields
 from posenet_lab.training.run_export import RunError, run_config
@@ -167,9 +168,8 @@ def markdown_to_html(markdown: str, plots: list[str]) -> str:
 
 
 def main(argv: list[str]) -> int:
-    options = dict(arg.split("=", 1) for arg in argv if "=" in arg)
-    if "runs" not in options or "out" not in options or set(options) - {"runs", "out"}:
-        raise SystemExit("usage: python -m posenet_lab.report runs=DIR[,DIR...] out=DIR")
+    options, _ = parse_options(argv, "python -m posenet_lab.report runs=DIR[,DIR...] out=DIR",
+                               allowed={"runs", "out"}, required={"runs", "out"})
     paths = [Path(p.strip()) for p in options["runs"].strip("[]").split(",") if p.strip()]
     try:
         rows = [collect(run) for run in find_runs(paths)]

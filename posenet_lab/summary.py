@@ -13,6 +13,7 @@ from pathlib import Path
 from hydra.errors import HydraException
 from hydra.utils import instantiate
 
+from posenet_lab.cli import parse_options
 from posenet_lab.configs import CONF_DIR, compose
 from posenet_lab.models.describe import describe
 from posenet_lab.models.paper import format_receptive_fields
@@ -56,12 +57,8 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 def main(argv: list[str]) -> int:
-    options = dict(arg.split("=", 1) for arg in argv if "=" in arg and not arg.startswith("model."))
-    overrides = [arg for arg in argv if arg.startswith("model.")]
-    unknown = sorted(set(options) - {"model", "out"})
-    bad = [arg for arg in argv if "=" not in arg]
-    if unknown or bad:
-        raise SystemExit(f"error: unknown arguments {unknown + bad}; usage: model=<name|all> [out=FILE.json]")
+    options, overrides = parse_options(argv, "python -m posenet_lab.summary model=<name|all> [out=FILE.json]",
+                                       allowed={"model", "out"}, passthrough="model.")
     name = options.get("model", "icstn3")
     out = Path(options["out"]) if options.get("out") else None
     try:

@@ -53,11 +53,14 @@ class PairDataModule(L.LightningDataModule):
         self.num_workers = max(0, (os.cpu_count() or 1) - 1) if num_workers is None else int(num_workers)
         self.generate_workers, self.num_pairs = generate_workers, dict(num_pairs or {})
         self.datasets: dict[str, PairDataset] = {}
+        self._prepared = False
 
     def split_root(self, split: str) -> Path:
         return self.root / split
 
     def prepare_data(self) -> None:
+        if self._prepared:  # the training app prepares before fitting (to check sizes); Lightning asks again
+            return
         for split in SPLITS:
             path = self.split_root(split)
             if self.generate is not None:
@@ -68,6 +71,7 @@ class PairDataModule(L.LightningDataModule):
                     f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "
                     "generate it with python -m data_gen.generate or point data.root at your data"
                 )
+        self._prepared = True
 
     def setup(self, stage: str | None = None) -> None:
         wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}

@@ -11,11 +11,11 @@ from torch import Tensor
 PAPER_WEIGHTS = {1: [1.0], 2: [0.3, 0.7], 3: [0.2, 0.3, 0.5], 4: [0.1, 0.2, 0.3, 0.4]}
 
 
-def stage_weights(num_blocks: int, weights: Sequence[float] | str | None = "paper") -> list[float]:
-    """The weight of each stage: ``paper`` (the table above), ``endpoint`` (last block only) or an explicit list."""
+def stage_weights(num_blocks: int, weights: Sequence[float] | str = "multistage") -> list[float]:
+    """The weight of each stage: ``multistage`` (the paper's, above), ``endpoint`` (last block only) or a list."""
     if weights == "endpoint":
         return [0.0] * (num_blocks - 1) + [1.0]
-    if weights in ("paper", None):
+    if weights == "multistage":
         if num_blocks not in PAPER_WEIGHTS:
             raise ValueError(f"the paper gives multi-stage weights for 1 to 4 blocks, not {num_blocks}; list them")
         return list(PAPER_WEIGHTS[num_blocks])

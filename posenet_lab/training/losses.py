@@ -33,9 +33,8 @@ class LossConfig:
             raise ValueError(f"loss.weights={self.weights!r}: use multistage, endpoint or a list of numbers")
 
     def block_weights(self, num_blocks: int) -> list[float]:
-        weights = "paper" if self.weights == "multistage" else self.weights
         try:
-            return stage_weights(num_blocks, weights)
+            return stage_weights(num_blocks, self.weights)
         except ValueError as error:
             raise ValueError(f"loss.weights: {error}") from None
 

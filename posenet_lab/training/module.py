@@ -115,10 +115,10 @@ class PoseNetModule(L.LightningModule):
         out = self.net.cascade(img1, img2, pose, return_warps=True)
         self._val_epe.append(epe_world(out.t_cam2[-1], homo8).detach().cpu())
         self._val_zero.append(epe_world(torch.zeros_like(homo8[:, 5:]), homo8).detach().cpu())
-        for k in (0, len(out.img2_warped) - 1):
-            diff = ((out.img2_warped[k] - img1).abs() * out.valid[k]).flatten(1).sum(1)
-            self._val_photometric.append(torch.stack([torch.full_like(diff, k), diff / out.valid[k].flatten(1).sum(1)
-                                                      .clamp_min(1)], 1).detach().cpu())
+        # Mean |error| over valid pixels per pair: derotated (before the cascade) and after the prediction.
+        errors = [((w - img1).abs() * v).flatten(1).sum(1) / v.flatten(1).sum(1).clamp_min(1)
+                  for w, v in ((out.img2_warped[0], out.valid[0]), (out.img2_warped[-1], out.valid[-1]))]
+        self._val_photometric.append(torch.stack(errors, dim=1).detach().cpu())
         if stage == "val" and batch_idx == 0 and self._figure_due():
             self._figure(img1[0], out.img2_warped[0][0], out.img2_warped[-1][0], out.valid[-1][0])
 
@@ -149,11 +149,9 @@ class PoseNetModule(L.LightningModule):
         else:
             metrics.update({f"{stage}/{k}": v for k, v in epe_summary(errors).items()})
             metrics[f"{stage}/zero_epe"] = epe_summary(self._gathered(self._val_zero))["epe"]
-            photometric = self._gathered(self._val_photometric)
-            before = photometric[photometric[:, 0] == 0, 1]
-            after = photometric[photometric[:, 0] != 0, 1]
-            metrics[f"{stage}/photometric_derotated"] = float(before.mean())
-            metrics[f"{stage}/photometric"] = float(after.mean())
+            before, after = self._gathered(self._val_photometric).mean(dim=0).tolist()
+            metrics[f"{stage}/photometric_derotated"] = before
+            metrics[f"{stage}/photometric"] = after
         self._val_epe.clear()
         self._val_zero.clear()
         self._val_photometric.clear()
