@@ -120,7 +120,7 @@ class PoseNetModule(L.LightningModule):
                   for w, v in ((out.img2_warped[0], out.valid[0]), (out.img2_warped[-1], out.valid[-1]))]
         self._val_photometric.append(torch.stack(errors, dim=1).detach().cpu())
         if stage == "val" and batch_idx == 0 and self._figure_due():
-            self._figure(img1[0], out.img2_warped[0][0], out.img2_warped[-1][0], out.valid[-1][0])
+            self._figure(img1[0], out.img2_warped[0][0], out.img2_warped[-1][0], out.valid[0][0], out.valid[-1][0])
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         self._evaluate(batch, batch_idx, "val")
@@ -175,8 +175,10 @@ class PoseNetModule(L.LightningModule):
             return False
         return self.current_epoch % self.figure_every_n_epochs == 0 or self.current_epoch == self.trainer.max_epochs - 1
 
-    def _figure(self, img1: Tensor, derotated: Tensor, warped: Tensor, valid: Tensor) -> None:
-        panel = error_panel(img1.float(), derotated.float(), warped.float(), valid.float())
+    def _figure(self, img1: Tensor, derotated: Tensor, warped: Tensor, valid_derotated: Tensor,
+                valid_warped: Tensor) -> None:
+        panel = error_panel(img1.float(), derotated.float(), warped.float(), valid_derotated.float(),
+                            valid_warped.float())
         if self.figure_dir is not None and self.global_rank == 0:
             save_panel(panel, self.figure_dir / f"epoch_{self.current_epoch:04d}.png")
         for logger in self.loggers:
