@@ -28,6 +28,10 @@ class CascadeOutput:
     img2_warped: list[Tensor] = field(default_factory=list)
     valid: list[Tensor] = field(default_factory=list)
 
+    def add_warp(self, warped: Tensor, valid: Tensor) -> None:
+        self.img2_warped.append(warped)
+        self.valid.append(valid)
+
 
 def default_intrinsics(image_hw: tuple[int, int], settings: dict | None) -> Intrinsics:
     """The intrinsics a model is built for: the settings given, else the 90° camera of that image size."""

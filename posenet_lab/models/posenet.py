@@ -199,33 +199,33 @@ class PoseNet(nn.Module):
     def _increment(self, block: PoseBlock, x: Tensor) -> Tensor:
         return block(x).float()
 
+    def _refine(self, block: PoseBlock, x: Tensor, t_cam2: Tensor, cam2_R_cam1: Tensor) -> Tensor:
+        """Run ``block`` on its input and compose its increment (camera 1's frame) into ``t_cam2``."""
+        increment_cam1 = self._increment(block, x)
+        with full_precision(x):
+            return compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+
     def _image_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
         out = CascadeOutput(t_cam2=[])
         img1_levels: dict[int, Tensor] = {}
         for k, (block, scale) in enumerate(zip(self.blocks, self.scales)):
             warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1, with_valid=return_warps)
             if return_warps:
-                out.img2_warped.append(warped)
-                out.valid.append(valid)
+                out.add_warp(warped, valid)
             if scale not in img1_levels:
                 img1_levels[scale] = downsample(img1, scale, self.downsample_mode)
             x = torch.cat([img1_levels[scale], downsample(warped, scale, self.downsample_mode)], dim=1)
-            increment_cam1 = self._increment(block, x)
-            with full_precision(x):
-                t_cam2 = compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+            t_cam2 = self._refine(block, x, t_cam2, cam2_R_cam1)
             out.t_cam2.append(t_cam2)
         if return_warps:
-            warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
-            out.img2_warped.append(warped)
-            out.valid.append(valid)
+            out.add_warp(*self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1))
         return out
 
     def _feature_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
         out = CascadeOutput(t_cam2=[])
         derotated, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1, with_valid=return_warps)
         if return_warps:
-            out.img2_warped.append(derotated)
-            out.valid.append(valid)
+            out.add_warp(derotated, valid)
         features1 = self.extractor(img1)
         features2 = self.extractor(derotated)
         with full_precision(img1):
@@ -243,13 +243,8 @@ class PoseNet(nn.Module):
                         dst_pixels=getattr(self, f"pixels_level{level}"),
                         with_valid=False,
                     )
-            x = torch.cat([features1[level - 1], f2], dim=1)
-            increment_cam1 = self._increment(block, x)
-            with full_precision(x):
-                t_cam2 = compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+            t_cam2 = self._refine(block, torch.cat([features1[level - 1], f2], dim=1), t_cam2, cam2_R_cam1)
             out.t_cam2.append(t_cam2)
             if return_warps:
-                warped, valid = self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1)
-                out.img2_warped.append(warped)
-                out.valid.append(valid)
+                out.add_warp(*self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1))
         return out
