@@ -229,43 +229,40 @@ COMMON = ["debug=fdr", "data.batch_size=2", "data.num_workers=0", "callbacks=no_
           "trainer.enable_progress_bar=false"]
 
 
-def test_optuna_search_returns_the_validation_epe(tmp_path, tiny_data):
-    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+def run_sweep(tmp_path: Path, data_root: Path, *args: str) -> Path:
+    """``python -m posenet_lab.train -m ARGS`` on the tiny data set, one batch per job; returns the sweep folder."""
+    sweep = tmp_path / "sweep"
     result = run_train(
-        "-m", "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
-        "hydra.sweeper.sampler.n_startup_trials=2", f"data.root={tiny_data}",
-        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
-        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        "-m", *args, f"data.root={data_root}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}",
+        *COMMON, f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={sweep}",
     )
     assert result.returncode == 0, result.stderr[-3000:]
-    summary = (tmp_path / "sweep" / "optimization_results.yaml").read_text()
+    return sweep
+
+
+def test_optuna_search_returns_the_validation_epe(tmp_path, tiny_data):
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    sweep = run_sweep(tmp_path, tiny_data, "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
+                      "hydra.sweeper.sampler.n_startup_trials=2")
+    summary = (sweep / "optimization_results.yaml").read_text()
     assert "best_value" in summary and "optimizer.lr" in summary
 
 
 @pytest.mark.slow
 def test_ddp_inside_a_multirun_does_not_relaunch_the_sweep(tmp_path, tiny_data):
-    result = run_train(
-        "-m", "model=table1_row8,table2_row6", "trainer=ddp", "trainer.devices=2", "trainer.accelerator=cpu",
-        f"data.root={tiny_data}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
-        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
+    sweep = run_sweep(tmp_path, tiny_data, "model=table1_row8,table2_row6", "trainer=ddp", "trainer.devices=2",
+                      "trainer.accelerator=cpu")
+    jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
     assert jobs == ["0", "1"], jobs  # two jobs, not one sweep per rank
     for job in jobs:
-        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
+        assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
 
 
 def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
-    result = run_train(
-        "-m", "model=table1_row8", "loss=photometric,supervised", "hydra/launcher=submitit_local",
-        "hydra.launcher.timeout_min=10", f"data.root={tiny_data}",
-        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON,
-        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
+    sweep = run_sweep(tmp_path, tiny_data, "model=table1_row8", "loss=photometric,supervised",
+                      "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10")
     for job in ("0", "1"):
-        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
+        assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
 
 
 def test_bf16_autocast_trains(tmp_path, tiny_data):
