@@ -22,7 +22,7 @@ from data_gen.generate import generate
 from posenet_lab.baselines import FeatureBaseline, available
 from posenet_lab.configs import compose
 from posenet_lab.data import PairDataset
-from posenet_lab.geometry import Intrinsics
+from posenet_lab.geometry import Intrinsics, without_prior
 from posenet_lab.metrics.evaluation import method_metrics
 
 
@@ -38,8 +38,7 @@ def main() -> None:
         dataset = PairDataset(root, "native", "mid")
         items = [dataset[i] for i in range(len(dataset))]
     truth = torch.stack([item["homo8"] for item in items]).double()
-    pose = truth.clone().float()
-    pose[:, 5:] = 0
+    pose = without_prior(truth).float()
     img1 = torch.stack([item["img1"] for item in items])
     img2 = torch.stack([item["img2"] for item in items])
     K = Intrinsics().matrix().numpy()

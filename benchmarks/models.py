@@ -25,14 +25,9 @@ import torch
 from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
-from posenet_lab.geometry import both_directions
-from posenet_lab.losses import (
-    charbonnier,
-    photometric_loss,
-    stage_weights,
-    weighted_sum,
-)
-from posenet_lab.models import PoseNet
+from posenet_lab.geometry import with_translation
+from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
+from posenet_lab.training import PoseNetModule
 from posenet_lab.models.export import (
     example_inputs,
     export_onnx,
@@ -60,28 +55,28 @@ def median_ms(fn, repeats: int, warmup: int = 2) -> float:
 
 def training_batch(model, pairs: int = 16, device="cpu"):
     img1, img2, homo8 = example_inputs(model, batch=pairs, seed=5)
-    homo8[:, 5:] = (torch.rand(pairs, 3) - 0.5) * 0.2
+    homo8 = with_translation(homo8, (torch.rand(pairs, 3) - 0.5) * 0.2)
     return [x.to(device) for x in (img1, img2, homo8)]
+
+
+def paper_loss(model) -> Loss:
+    """The loss the paper trains the row with: photometric for translation networks, tilt for tilt heads."""
+    loss = next(loss for loss in (PhotometricLoss(), TiltLoss()) if loss.trains in model.output_names)
+    loss.bind(model)
+    return loss
 
 
 def make_step(model, batch, bf16: bool, device: str):
     """One optimisation step of the paper's bidirectional training."""
     optimizer = torch.optim.Adam(model.parameters(), lr=2e-4, betas=(0.9, 0.999))
     img1, img2, homo8 = batch
-    first, second, truth = both_directions(img1, img2, homo8)
-    pose_in = truth.clone()
-    pose_in[:, 5:] = 0
-    is_cascade = isinstance(model, PoseNet)
-    weights = stage_weights(len(model.blocks)) if is_cascade else None
+    data = PoseNetModule.training_batch({"img1": img1, "img2": img2, "homo8": homo8}, bidirectional=True)
+    loss_fn = paper_loss(model)
 
     def step():
         with torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=bf16):
-            if is_cascade:
-                out = model.cascade(first, second, pose_in)
-                stages = [photometric_loss(first, w, v) for w, v in zip(out.img2_warped[1:], out.valid[1:])]
-                loss = weighted_sum(stages, weights)
-            else:
-                loss = charbonnier(model(first, second, pose_in) - truth[:, :2]).mean()
+            out = model.cascade(data.img1, data.img2, data.pose_input, return_warps=loss_fn.needs_warps)
+            loss = loss_fn(data, out).total
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
@@ -95,12 +90,13 @@ def bare_blocks(model, device: str):
     """The reference: each block's layers on an input of its shape, forward and backward, batch 32."""
     inputs = []
     for k, block in enumerate(model.blocks):
-        if isinstance(model, PoseNet) and model.extractor is not None:
+        extractor = getattr(model, "extractor", None)
+        if extractor is not None:
             level = model.levels[k]
-            channels = 2 * model.extractor.channels[level - 1]
-            stride = model.extractor.strides_to(level)
+            channels = 2 * extractor.channels[level - 1]
+            stride = extractor.strides_to(level)
         else:
-            channels, stride = 2, model.scales[k] if isinstance(model, PoseNet) else 1
+            channels, stride = 2, getattr(model, "scales", [1] * len(model.blocks))[k]
         h, w = model.image_hw[0] // stride, model.image_hw[1] // stride
         inputs.append(torch.rand(32, channels, h, w, device=device))
 

@@ -14,6 +14,11 @@ overwrite: false      # replace an existing data set made with another config
 renderer: cv2         # cv2 (warpPerspective) | torch (batched grid_sample)
 device: cpu           # renderer=torch only: cpu | cuda
 progress: true
+# Debug, for tests of resumption only (not part of the data set's identity): once this run has written this many
+# chunks, it SIGKILLs its workers and itself (a real, uncatchable kill: no cleanup, no summary); the same command
+# without it then resumes. With workers=1 exactly that many chunks are written; with more, at least that many.
+# null: never.
+kill_after_chunks: null
 
 hydra:
   run:

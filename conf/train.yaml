@@ -1,11 +1,12 @@
 # python -m posenet_lab.train model=pyramid4 loss=photometric [experiment=...] [-m sweeps]
-# Groups: data, model, loss, optimizer, trainer, callbacks, logger, paths, hydra; experiment/debug/local on top.
+# Groups: data, model, loss, optimizer, scheduler, trainer, callbacks, logger, paths, hydra; experiment/debug/local on top.
 defaults:
   - _self_
   - data: quick
   - model: icstn3
   - loss: photometric
   - optimizer: adam
+  - scheduler: multistep
   - trainer: default
   - callbacks: default
   - logger: default

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
@@ -11,8 +13,9 @@ from .store import config_digest
 
 SPLITS = ("train", "val", "test")
 SPLIT_STREAM = {name: k for k, name in enumerate(SPLITS)}
-# Settings of a run that do not change the bytes it writes.
-RUN_SETTINGS = ("workers", "out", "overwrite", "progress", "device")
+# Settings of a run that do not change the bytes it writes (left out of the data set's identity, so that a run
+# started again with other values of these resumes the same data set).
+RUN_SETTINGS = ("workers", "out", "overwrite", "progress", "device", "kill_after_chunks")
 
 
 class ConfigError(ValueError):
@@ -113,7 +116,27 @@ def validate(cfg: DictConfig) -> int:
         raise ConfigError(f"workers must be >= 1 (or null for every core), got {cfg.workers}")
     if cfg.renderer not in ("cv2", "torch"):
         raise ConfigError(f"renderer={cfg.renderer!r} is unknown; use 'cv2' or 'torch'")
+    kill_after_chunks(cfg)
     return num_pairs
+
+
+def kill_after_chunks(cfg: DictConfig) -> int | None:
+    """The debug setting ``kill_after_chunks`` (null or absent: never), checked.
+
+    Raises:
+        ConfigError: it is not null or a positive integer, or this platform has no SIGKILL.
+    """
+    value = cfg.get("kill_after_chunks")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ConfigError(
+            f"kill_after_chunks must be null (never kill) or a positive integer (chunks written before the run "
+            f"SIGKILLs itself, to test resumption), got {value!r}"
+        )
+    if not hasattr(signal, "SIGKILL"):
+        raise ConfigError("kill_after_chunks needs SIGKILL, which this platform does not have; leave it null")
+    return value
 
 
 def identity(cfg: DictConfig, num_pairs: int) -> tuple[dict, str]:

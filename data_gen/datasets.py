@@ -1,16 +1,28 @@
-"""Read access to image pairs in either format, behind one small interface."""
+"""Read access to image pairs in any on-disk format, behind one small interface.
+
+A format is one reader class registered in :data:`DATA_FORMATS` under the name that ``data.format`` (training,
+evaluation) or ``format`` (``data_gen.inspect``) selects. A reader is built from the data set's root folder and
+offers ``len()``, ``pair(i) -> (img1, img2 (H, W) uint8, poses (4, 6))``, ``batch(start, stop)`` (the same,
+stacked), ``name(i)`` (a file-name-safe label of pair ``i``) and ``chunk_size`` (consecutive pairs that are
+cheapest read together; 1 when reading pairs one by one costs nothing more).
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.registry import Registry
+
 from . import planar, store
 
-FORMATS = ("native", "posenet_planar")
+DATA_FORMATS: Registry[type] = Registry("data set format", setting="data.format")
 
 
+@DATA_FORMATS.register("native")
 class NativePairs:
     """A native (zarr) data set; ``pair(i)`` returns ``img1, img2 (H, W) uint8`` and ``poses (4, 6)``."""
 
@@ -18,6 +30,7 @@ class NativePairs:
         self.root = Path(root)
         self.group = store.open_native(root)
         self.num_pairs = int(self.group.attrs["num_pairs"])
+        self.chunk_size = int(self.group.attrs["chunk_size"])
         self.done = self.group["done"][:] if self.num_pairs else np.zeros(0, bool)
         if not self.done.all():
             raise store.DatasetError(
@@ -36,12 +49,20 @@ class NativePairs:
         g = self.group
         return g["img1"][start:stop], g["img2"][start:stop], g["poses"][start:stop]
 
+    def intrinsics(self) -> Intrinsics:
+        """The camera the data set was rendered with (stored in its attributes)."""
+        height, width = self.group.attrs["image_size"]
+        return Intrinsics(width=width, height=height, **self.group.attrs["intrinsics"])
+
     def name(self, index: int) -> str:
         return f"{index:07d}_{planar.safe_name(Path(str(self.group['texture'][index])).name)}"
 
 
+@DATA_FORMATS.register("posenet_planar")
 class PlanarPairs:
     """PoseNet_Planar folders below ``root`` (recursively), in sorted order."""
+
+    chunk_size = 1  # one set of files per pair
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
@@ -61,10 +82,40 @@ class PlanarPairs:
         return self.bases[index].name
 
 
-def open_pairs(root: str | Path, format: str = "native"):
-    """Open a data set of either format (``native`` or ``posenet_planar``)."""
-    if format == "native":
-        return NativePairs(root)
-    if format == "posenet_planar":
-        return PlanarPairs(root)
-    raise ValueError(f"format={format!r} is unknown; use one of {FORMATS}")
+class RegistryNames(Sequence[str]):
+    """The names of a registry's entries usable here, read at each use (so an entry registered later is listed
+    too); indexes, compares and prints like the tuple of those names."""
+
+    def __init__(self, registry: Registry) -> None:
+        self._registry = registry
+
+    def __getitem__(self, index):
+        return tuple(self._registry.available())[index]
+
+    def __len__(self) -> int:
+        return len(self._registry.available())
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._registry
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
+# The format names, derived from the registry (never listed by hand).
+FORMATS = RegistryNames(DATA_FORMATS)
+
+
+def open_pairs(root: str | Path, format: str = "native", where: str | None = None):
+    """Open the data set at ``root`` with the reader of ``format`` (a name in :data:`FORMATS`).
+
+    Args:
+        where: the setting named in the error for an unknown ``format`` (default ``data.format``).
+
+    Raises:
+        posenet_lab.registry.UnknownEntryError: ``format`` is not registered (the message lists the formats).
+    """
+    return DATA_FORMATS.get(format, where)(root)

@@ -1,7 +1,8 @@
 """Generate a data set: ``python -m data_gen.generate data_gen=paper split=train num_pairs=N seed=S workers=K
 out=DIR`` (``textures=folder textures.root=PATH`` for real images).
 
-A killed run, started again with the same command, resumes and finishes with every sample exactly once.
+A killed run, started again with the same command, resumes and finishes with every sample exactly once
+(``kill_after_chunks=K`` kills a run on purpose after K chunks, to test that).
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import signal
 import time
 from collections import Counter
 
@@ -19,16 +21,25 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from . import store
-from .config import identity, intrinsics_of, validate
+from .config import identity, intrinsics_of, kill_after_chunks, validate
 from .pairs import generate_in_worker, init_worker
 from .textures import build_texture_source
 
 log = logging.getLogger(__name__)
 
 
+def kill_run() -> None:
+    """Fault injection (``kill_after_chunks``): SIGKILL the worker processes, then this process. Nothing runs
+    after it (no ``finally``, no summary), exactly as after ``kill -9`` or the out-of-memory killer."""
+    for child in mp.active_children():
+        os.kill(child.pid, signal.SIGKILL)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
 def generate(cfg: DictConfig) -> dict:
     """Validate ``cfg``, then generate (or finish) the data set at ``cfg.out``; returns the run's summary."""
     num_pairs = validate(cfg)
+    kill_after = kill_after_chunks(cfg)
     intrinsics = intrinsics_of(cfg.data_gen)
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
     config, config_hash = identity(cfg, num_pairs)
@@ -57,13 +68,15 @@ def generate(cfg: DictConfig) -> dict:
     first_chunk = None  # (time, pairs) when the first chunk arrived: the steady rate excludes worker start-up
     finished = False
     try:
-        for result in results:
+        for written, result in enumerate(results, start=1):  # each result arrives once its chunk is written
             if first_chunk is None:
                 first_chunk = (time.perf_counter(), result.pairs)
             rejected += result.rejected_texture_poor
             horizon += result.rejected_horizon
             skipped.update(result.skipped_files)
             bar.update(result.pairs)
+            if written == kill_after:
+                kill_run()
         finished = True
     finally:
         bar.close()

@@ -13,17 +13,14 @@ from omegaconf import DictConfig
 
 from posenet_lab.geometry import Intrinsics
 
-from .datasets import NativePairs, open_pairs
+from .datasets import open_pairs
 from .statistics import dataset_statistics, preview
 
 
 def inspect(cfg: DictConfig) -> dict:
-    pairs = open_pairs(cfg.root, cfg.format)
-    if isinstance(pairs, NativePairs):
-        height, width = pairs.group.attrs["image_size"]
-        intrinsics = Intrinsics(width=width, height=height, **pairs.group.attrs["intrinsics"])
-    else:
-        intrinsics = Intrinsics(**cfg.intrinsics)
+    pairs = open_pairs(cfg.root, cfg.format, where="format")
+    stored = getattr(pairs, "intrinsics", None)  # readers of formats that record their camera
+    intrinsics = stored() if stored is not None else Intrinsics(**cfg.intrinsics)
     stats = dataset_statistics(pairs, intrinsics, cfg.max_pairs, int(cfg.batch_size))
     root = Path(cfg.out or cfg.root)
     root.mkdir(parents=True, exist_ok=True)

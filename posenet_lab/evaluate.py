@@ -11,22 +11,24 @@ import json
 import logging
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import hydra
 import numpy as np
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
-from posenet_lab.baselines import FeatureBaseline, available
+from posenet_lab.baselines import MATCHERS, FeatureBaseline
 from posenet_lab.data import PairDataset
+from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
 from posenet_lab.metrics.evaluation import method_metrics
 from posenet_lab.models.cascade_io import default_intrinsics
-from posenet_lab.training.run_export import RunError, load_network, run_config
+from posenet_lab.registry import Registry, UnknownEntryError
+from posenet_lab.runs import Run, RunError, load_network, run_config
 
 log = logging.getLogger(__name__)
-BACKENDS = ("torch", "onnx", "torch_export")
 
 
 class EvaluationError(ValueError):
@@ -39,55 +41,73 @@ def dataset_name(root: Path) -> str:
 
 def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, generator: torch.Generator) -> torch.Tensor:
     """The pose the methods are given: IMU angles with noise, translation zero or a (noisy) truth prior."""
-    pose = homo8.clone()
+    attitude = homo8_attitude(homo8)
     if cfg.attitude_noise_deg:
-        noise = torch.randn(pose.shape[0], 5, generator=generator, dtype=pose.dtype)
-        pose[:, :5] += math.radians(float(cfg.attitude_noise_deg)) * noise
+        noise = torch.randn(attitude.shape, generator=generator, dtype=homo8.dtype)
+        attitude = attitude + math.radians(float(cfg.attitude_noise_deg)) * noise
+    pose = torch.cat([attitude, homo8_translation(homo8)], dim=-1)
     if cfg.prior == "zero":
-        pose[:, 5:] = 0
-    elif cfg.prior == "truth":
-        pose[:, 5:] += float(cfg.prior_noise) * torch.randn(pose.shape[0], 3, generator=generator, dtype=pose.dtype)
-    else:
-        raise EvaluationError(f"prior={cfg.prior!r} is unknown; use zero or truth")
-    return pose
+        return without_prior(pose)
+    if cfg.prior == "truth":
+        noise = torch.randn(pose.shape[0], 3, generator=generator, dtype=pose.dtype)
+        return with_translation(pose, homo8_translation(pose) + float(cfg.prior_noise) * noise)
+    raise EvaluationError(f"prior={cfg.prior!r} is unknown; use zero or truth")
+
+
+# ``(net, workdir) -> (img1, img2, pose) -> t (B, 3)`` numpy: how the network is run.
+BACKENDS: Registry[Callable] = Registry("backend", setting="backend")
+
+
+@BACKENDS.register("torch")
+def torch_backend(net, workdir: Path):
+    """Eager PyTorch."""
+    def run(img1, img2, pose):
+        with torch.inference_mode():
+            return net(img1, img2, pose).numpy()
+    return run
+
+
+@BACKENDS.register("onnx")
+def onnx_backend(net, workdir: Path):
+    """The network exported to ONNX and run by ONNX Runtime (CPU)."""
+    from posenet_lab.models.export import export_onnx, onnx_session, run_onnx
+
+    session = onnx_session(export_onnx(net, workdir / "model.onnx"))
+    return lambda img1, img2, pose: run_onnx(session, img1, img2, pose)
+
+
+@BACKENDS.register("torch_export")
+def torch_export_backend(net, workdir: Path):
+    """A ``torch.export`` program of the network."""
+    from posenet_lab.models.export import export_program
+
+    program = export_program(net, workdir / "model.pt2").module()
+
+    def run(img1, img2, pose):
+        with torch.no_grad():
+            return program(img1, img2, pose).numpy()
+    return run
 
 
 def network_runner(run_dir: Path, cfg: DictConfig, workdir: Path):
     """``(img1, img2, pose) -> t (B, 3)`` numpy for the chosen backend, and the network (for its image size)."""
+    factory = BACKENDS.get(cfg.backend)
     net, checkpoint = load_network(run_dir, cfg.ckpt)
-    if cfg.backend == "torch":
-        def run(img1, img2, pose):
-            with torch.inference_mode():
-                return net(img1, img2, pose).numpy()
-    elif cfg.backend == "onnx":
-        from posenet_lab.models.export import export_onnx, onnx_session, run_onnx
-
-        session = onnx_session(export_onnx(net, workdir / "model.onnx"))
-
-        def run(img1, img2, pose):
-            return run_onnx(session, img1, img2, pose)
-    elif cfg.backend == "torch_export":
-        from posenet_lab.models.export import export_program
-
-        program = export_program(net, workdir / "model.pt2").module()
-
-        def run(img1, img2, pose):
-            with torch.no_grad():
-                return program(img1, img2, pose).numpy()
-    else:
-        raise EvaluationError(f"backend={cfg.backend!r} is unknown; expected one of {BACKENDS}")
-    return run, net, checkpoint
+    return factory(net, workdir), net, checkpoint
 
 
 def evaluate(cfg: DictConfig) -> dict:
     """Run every method over the data set; returns the metrics written to ``metrics.json``."""
-    if cfg.backend not in BACKENDS:
-        raise EvaluationError(f"backend={cfg.backend!r} is unknown; expected one of {BACKENDS}")
+    try:
+        BACKENDS.get(cfg.backend)
+    except UnknownEntryError as error:
+        raise EvaluationError(str(error)) from None
     names = list(cfg.baselines or [])
-    unknown = [n for n in names if n not in available()]
-    if unknown:
-        raise EvaluationError(f"unknown baselines {unknown}; available: {', '.join(available())}"
-                              + (" (SURF is non-free: no pip wheel of OpenCV ships it)" if "surf" in unknown else ""))
+    for n in names:  # every baseline is checked before any work (the registry's message lists those available)
+        try:
+            MATCHERS.get(n)
+        except UnknownEntryError as error:
+            raise EvaluationError(str(error)) from None
     root = Path(cfg.data.root)
     dataset = PairDataset(root, cfg.data.format, cfg.data.target)
     run_dir = Path(cfg.run) if cfg.run else None
@@ -158,11 +178,14 @@ def evaluate(cfg: DictConfig) -> dict:
         from posenet_lab.reporting.sweep_plots import sweep_plots
 
         results["plots"] = [str(p) for p in sweep_plots(root, arrays, methods, out, window)]
-    if run_dir is not None and (run_dir / "tensorboard").exists():
-        log_to_tensorboard(run_dir / "tensorboard" / "eval", name, {m: results[m] for m in methods})
     np.savez_compressed(out / "predictions.npz", **arrays)
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")
+    if run_dir is not None and Run(run_dir).tensorboard_dir.exists():  # side effects after the results
+        try:
+            log_to_tensorboard(Run(run_dir), name, results, list(methods))
+        except OSError as error:
+            log.warning("the evaluation is in %s, but not in the run's TensorBoard (%s)", out, error)
     print(f"EVAL_DIR {out}")
     for method in methods:
         r = results[method]
@@ -172,17 +195,40 @@ def evaluate(cfg: DictConfig) -> dict:
     return results
 
 
-def log_to_tensorboard(log_dir: Path, data_name: str, methods: dict) -> None:
-    """The evaluation's numbers beside the run's training curves (``tensorboard --logdir RUN_DIR``)."""
-    from torch.utils.tensorboard import SummaryWriter
+TENSORBOARD_KEYS = ("epe_std", "epe_median_abs")
 
-    with SummaryWriter(str(log_dir)) as writer:
-        for method, m in methods.items():
-            for key in ("epe_std", "epe_median_abs", "rmse"):
-                for axis, value in zip("xyz", m[key]):
-                    writer.add_scalar(f"eval/{data_name}/{method}/{key}_{axis}", value, 0)
-            writer.add_scalar(f"eval/{data_name}/{method}/inlier_rate", m["inlier_rate"], 0)
-            writer.add_scalar(f"eval/{data_name}/{method}/failure_rate", m["failure_rate"], 0)
+
+def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[str]) -> None:
+    """The evaluation beside the run's training curves (``tensorboard --logdir RUN_DIR``), in
+    ``RUN_DIR/tensorboard/eval_<data set>``: one HParams row (the run's settings and the evaluation's, with the
+    network's numbers as columns), the network's numbers as scalars at the run's last step, and every method's
+    numbers as one Markdown table (TEXT tab) rather than a chart per number."""
+    from torch.utils.tensorboard import SummaryWriter
+    from torch.utils.tensorboard.summary import hparams as hparams_summary
+
+    from posenet_lab.training.loggers import run_hparams
+
+    step = int(run.metrics().get("global_step") or 0)
+    scalars = {}
+    if "network" in results:
+        n = results["network"]
+        scalars = {f"eval/{key}_{axis}": float(v) for key in TENSORBOARD_KEYS for axis, v in zip("xyz", n[key])}
+        scalars.update({"eval/inlier_rate": float(n["inlier_rate"]), "eval/failure_rate": float(n["failure_rate"])})
+    settings = run_hparams(OmegaConf.to_container(run.config, resolve=False))
+    settings.update({"eval.data": data_name, "eval.backend": str(results.get("backend", "-")),
+                     "eval.prior": str(results["prior"]), "eval.attitude_noise_deg": results["attitude_noise_deg"]})
+    rows = ["| method | inlier rate | failure rate | EPE std (x, y, z) | median abs EPE (x, y, z) |", "|---|---|---|---|---|"]
+    for method in methods:
+        m = results[method]
+        rows.append(f"| {method} | {m['inlier_rate']:.4f} | {m['failure_rate']:.4f} | "
+                    f"{', '.join(f'{v:.3e}' for v in m['epe_std'])} | "
+                    f"{', '.join(f'{v:.3e}' for v in m['epe_median_abs'])} |")
+    with SummaryWriter(str(run.tensorboard_dir / f"eval_{data_name}")) as writer:
+        for tag, value in scalars.items():
+            writer.add_scalar(tag, value, step)
+        writer.add_text(f"eval/{data_name}", "\n".join(rows), step)
+        for summary in hparams_summary(settings, scalars):
+            writer.file_writer.add_summary(summary)
 
 
 def _is_sweep(root: Path) -> bool:

@@ -1,6 +1,6 @@
 """Export a trained run: ``python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|PATH] [out=DIR]``.
 
-The network is rebuilt from the run's own ``.hydra/config.yaml`` (never from the current defaults) and loaded
+The network is rebuilt from the run's own ``config.yaml`` (never from the current defaults) and loaded
 from its checkpoint with ``weights_only=True``; the files go to ``RUN_DIR/export`` unless ``out`` says otherwise.
 """
 
@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from posenet_lab.cli import parse_options
-from posenet_lab.training.run_export import RunError, export_network, load_network
+from posenet_lab.runs import RunError, export_network, load_network
 
 
 def main(argv: list[str]) -> int:

@@ -18,24 +18,7 @@ from hydra.utils import instantiate
 from posenet_lab.cli import parse_options
 from posenet_lab.models.describe import count_parameters
 from posenet_lab.models.paper import format_millions, format_receptive_fields
-from posenet_lab.training.run_export import RunError, run_config
-
-
-def find_runs(paths: list[Path]) -> list[Path]:
-    """Run folders (with ``.hydra/config.yaml``) at or directly below each path (a sweep's job folders)."""
-    runs = []
-    for path in paths:
-        if not path.exists():
-            raise RunError(f"{str(path)!r} does not exist")
-        if (path / ".hydra" / "config.yaml").exists():
-            runs.append(path)
-        else:
-            jobs = sorted((p for p in path.iterdir() if (p / ".hydra" / "config.yaml").exists()),
-                          key=lambda p: (len(p.name), p.name))
-            if not jobs:
-                raise RunError(f"{str(path)!r} is neither a training run nor a sweep of runs")
-            runs += jobs
-    return runs
+from posenet_lab.runs import Run, RunError, find_runs, loss_name
 
 
 def layers_text(model_cfg) -> str:
@@ -57,27 +40,23 @@ def layers_text(model_cfg) -> str:
     return prefix + "; ".join(parts)
 
 
-def collect(run: Path) -> dict:
-    cfg = run_config(run)
+def collect(path: Path) -> dict:
+    run = Run(path)
+    cfg = run.config
     net = instantiate(cfg.model)
-    metrics_path = run / "metrics.json"
-    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
-    evaluations = {}
-    for path in sorted((run / "eval").glob("*/metrics.json")):
-        evaluations[path.parent.name] = json.loads(path.read_text())
     return {
-        "run": str(run),
+        "run": str(path),
         "model": cfg.model.get("name"),
-        "loss": cfg.loss.name,
+        "loss": loss_name(cfg.loss),
         "weights": cfg.loss.get("weights"),
         "target": cfg.data.get("target"),
         "blocks": len(net.blocks),
         "layers": layers_text(cfg.model),
         "params": count_parameters(net),
         "receptive_fields": format_receptive_fields(net.receptive_fields()),
-        "metrics": metrics.get("metrics", {}),
-        "evaluations": evaluations,
-        "plots": [str(p) for p in sorted((run / "eval").glob("*/*.png"))],
+        "metrics": run.metrics().get("metrics", {}),
+        "evaluations": run.evaluations(),
+        "plots": [str(p) for p in sorted((path / "eval").glob("*/*.png"))],
     }
 
 

@@ -14,17 +14,15 @@ from pathlib import Path
 import hydra
 import lightning as L
 import torch
+from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import compose
+from posenet_lab.runs import export_network, load_checkpoint, network_state, write_config
 from posenet_lab.training import PoseNetModule
-from posenet_lab.training.run_export import (
-    export_network,
-    load_checkpoint,
-    network_state,
-)
+from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
 log = logging.getLogger(__name__)
 
@@ -54,23 +52,47 @@ def check_image_size(data_hw, net, where: str) -> None:
         )
 
 
+def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
+    """The LightningModule from the config's ``loss``, ``optimizer`` and ``scheduler`` groups; a setting that
+    cannot work raises :class:`ConfigError` naming it."""
+    scheduler, interval = None, "epoch"
+    try:
+        loss = instantiate(cfg.loss)
+        optimizer = instantiate(cfg.optimizer)
+        if cfg.get("scheduler") is not None:
+            settings = OmegaConf.to_container(cfg.scheduler, resolve=True)
+            interval = settings.pop("interval", "epoch")
+            scheduler = instantiate(settings)
+        return PoseNetModule(
+            net, loss=loss, optimizer=optimizer, scheduler=scheduler, scheduler_interval=interval,
+            bidirectional=bool(cfg.bidirectional), figure_every_n_epochs=int(cfg.figure_every_n_epochs),
+            figure_dir=str(figure_dir),
+        )
+    except InstantiationException as error:
+        raise ConfigError(_cause(error)) from None
+    except (TypeError, ValueError) as error:
+        raise ConfigError(str(error)) from None
+
+
+def _cause(error: InstantiationException) -> str:
+    """The message of what went wrong inside a config's ``_target_`` (Hydra wraps it)."""
+    return str(error.__cause__) if error.__cause__ is not None else str(error).strip()
+
+
 def train(cfg: DictConfig) -> dict:
-    """Fit, test, export; returns the final metrics (also written to ``RUN_DIR/metrics.json``)."""
+    """Fit, test, export; returns the final metrics (also written to ``RUN_DIR/metrics.json``).
+
+    ``RUN_DIR/config.yaml`` (the resolved config, from which evaluate, export and report rebuild the network) is
+    written once the config has been checked, before any data is generated.
+    """
     run_dir = Path(cfg.paths.output_dir)
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
+    module = build_module(cfg, net, run_dir / "figures")
     try:
-        module = PoseNetModule(
-            net,
-            loss=OmegaConf.to_container(cfg.loss, resolve=True),
-            optimizer=OmegaConf.to_container(cfg.optimizer, resolve=True),
-            bidirectional=bool(cfg.bidirectional),
-            figure_every_n_epochs=int(cfg.figure_every_n_epochs),
-            figure_dir=str(run_dir / "figures"),
-        )
-    except (TypeError, ValueError) as error:
-        raise ConfigError(str(error)) from None
-    datamodule = instantiate(cfg.data)
+        datamodule = instantiate(cfg.data)
+    except InstantiationException as error:
+        raise ConfigError(_cause(error)) from None
     check_image_size(expected_image_hw(cfg), net, f"data={cfg.data.get('generate')}")
     if cfg.ckpt_path is not None:
         load_checkpoint(cfg.ckpt_path)  # a missing or corrupt checkpoint fails here, with its name
@@ -78,6 +100,9 @@ def train(cfg: DictConfig) -> dict:
     loggers = _instantiate_group(cfg.get("logger"))
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     hparams = OmegaConf.to_container(cfg, resolve=True)
+    hparams.pop("hydra", None)
+    if trainer.is_global_zero:
+        write_config(run_dir, cfg)
     for logger in trainer.loggers:
         logger.log_hyperparams(hparams)
 
@@ -96,7 +121,8 @@ def train(cfg: DictConfig) -> dict:
     if not trainer.is_global_zero:
         return metrics
 
-    result = {"run_dir": str(run_dir), "model": cfg.model.get("name"), "loss": cfg.loss.name,
+    log_hparams_with_metrics(trainer.loggers, run_hparams(hparams), metrics)
+    result = {"run_dir": str(run_dir), "model": cfg.model.get("name"), "loss": module.loss.name,
               "best_checkpoint": best or None, "epochs": trainer.current_epoch, "global_step": trainer.global_step,
               "metrics": metrics}
     if cfg.get("export") and best:

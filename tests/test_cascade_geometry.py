@@ -11,12 +11,16 @@ from data_gen.pairs import PairGenerator
 from posenet_lab.configs import compose
 from posenet_lab.geometry import (
     euler_to_rotation,
+    homo8_rotation,
+    homo8_translation,
     homography_from_homo8,
     intrinsics_at_stride,
     pair_homo8,
     pixel_homography,
     residual_homography,
     warp_by_homography,
+    with_translation,
+    without_prior,
 )
 from posenet_lab.models.export import example_inputs
 
@@ -50,16 +54,15 @@ def masked_error(img1, warped, valid):
 def test_ground_truth_increments_warp_as_well_as_the_direct_warp(name, generated_pairs):
     img1, img2, gt = generated_pairs
     model = build(name)
-    pose = gt.clone()
-    pose[:, 5:] = 0
-    cam2_R_cam1 = euler_to_rotation(gt[:, 2:5])
-    total_cam1 = (cam2_R_cam1.transpose(1, 2) @ gt[:, 5:, None]).squeeze(-1)
+    pose = without_prior(gt)
+    cam2_R_cam1 = euler_to_rotation(homo8_rotation(gt))
+    total_cam1 = (cam2_R_cam1.transpose(1, 2) @ homo8_translation(gt)[:, :, None]).squeeze(-1)
     n = len(model.blocks)
     shares = torch.linspace(1, 2, n) / torch.linspace(1, 2, n).sum()  # unequal parts, summing to one
     feed_increments(model, [total_cam1 * s for s in shares])
     with torch.no_grad():
         out = model.cascade(img1, img2, pose)
-    assert torch.allclose(out.t_cam2[-1], gt[:, 5:], atol=1e-6)
+    assert torch.allclose(out.t_cam2[-1], homo8_translation(gt), atol=1e-6)
 
     direct, direct_valid = warp_by_homography(img2, pixel_homography(homography_from_homo8(gt), model.K))
     assert (out.img2_warped[-1] - direct).abs().max() < 1e-3  # t composed in float32 vs given
@@ -74,12 +77,12 @@ def test_ground_truth_increments_warp_as_well_as_the_direct_warp(name, generated
 def test_zero_increments_keep_the_initial_translation(name):
     model = build(name)
     img1, img2, pose = example_inputs(model, batch=3)
-    pose[:, 5:] = torch.tensor([[0.05, -0.03, 0.02], [0.0, 0.1, -0.05], [-0.2, 0.0, 0.0]])
+    pose = with_translation(pose, torch.tensor([[0.05, -0.03, 0.02], [0.0, 0.1, -0.05], [-0.2, 0.0, 0.0]]))
     feed_increments(model, [torch.zeros(3, 3)] * len(model.blocks))
     with torch.no_grad():
         out = model.cascade(img1, img2, pose)
     for t in out.t_cam2:
-        assert torch.equal(t, pose[:, 5:])
+        assert torch.equal(t, homo8_translation(pose))
     # Every stage warps with the prior, the same as the derotation stage.
     for warped in out.img2_warped[1:]:
         assert torch.allclose(warped, out.img2_warped[0])

@@ -15,7 +15,7 @@ from posenet_lab.configs import compose
 from posenet_lab.evaluate import EvaluationError, evaluate
 from posenet_lab.metrics.inliers import MAD_SCALE, inlier_mask, isoutlier_movmedian
 from posenet_lab.report import main as report_main
-from posenet_lab.training.run_export import RunError
+from posenet_lab.runs import RunError
 
 
 def reference_isoutlier(x: np.ndarray, k: int) -> np.ndarray:
@@ -100,7 +100,7 @@ def test_sweep_plots_are_written(sharp_and_blurry, tmp_path):
 
 def test_unknown_and_non_free_baselines_are_refused(sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
-    with pytest.raises(EvaluationError, match="unknown baselines \\['brisk'\\]"):
+    with pytest.raises(EvaluationError, match="baselines='brisk' is unknown; expected one of \\['sift', 'orb'"):
         evaluate(eval_cfg(f"data.root={sharp}", "baselines=[brisk]", f"out={tmp_path}"))
     with pytest.raises(EvaluationError, match="SURF is non-free"):
         evaluate(eval_cfg(f"data.root={sharp}", "baselines=[surf]", f"out={tmp_path}"))
@@ -132,8 +132,7 @@ def trained_run(tmp_path_factory, sharp_and_blurry):
         cfg.hydra.job.num = 0
     HydraConfig().set_config(cfg)
     train(cfg)
-    (run / ".hydra").mkdir(exist_ok=True)
-    OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
+    assert (run / "config.yaml").exists()  # train() records the run's config itself
     return run
 
 
@@ -150,7 +149,8 @@ def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend
         assert len(entry["epe_std"]) == len(entry["epe_median_abs"]) == len(entry["rmse"]) == 3
         assert 0 <= entry["inlier_rate"] <= 1 and 0 <= entry["failure_rate"] <= 1
     assert saved["network"]["pairs_per_s"] > 0 and result["backend"] == backend
-    assert list((trained_run / "tensorboard" / "eval").glob("events.out.tfevents.*"))  # beside the training curves
+    # Beside the training curves: one HParams row, the network's numbers and a table of every method.
+    assert list((trained_run / "tensorboard" / "eval_sharp").glob("events.out.tfevents.*"))
     predictions = np.load(out / "predictions.npz")
     assert predictions["t_network"].shape == (24, 3) and predictions["t_orb"].shape == (24, 3)
 
@@ -158,8 +158,8 @@ def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend
 def test_evaluation_errors_name_the_problem(trained_run, sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
     empty = tmp_path / "empty_run"
-    (empty / ".hydra").mkdir(parents=True)
-    (empty / ".hydra" / "config.yaml").write_text((trained_run / ".hydra" / "config.yaml").read_text())
+    empty.mkdir()
+    (empty / "config.yaml").write_text((trained_run / "config.yaml").read_text())
     with pytest.raises(RunError, match="no checkpoints"):
         evaluate(eval_cfg(f"run={empty}", f"data.root={sharp}"))
     small = make_set(tmp_path / "small", "data_gen=quick", "data_gen.image={width: 160, height: 112}",

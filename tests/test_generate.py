@@ -1,4 +1,5 @@
 import json
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -99,6 +100,9 @@ def test_never_writes_into_a_foreign_folder(generate_cfg, tmp_path):
         ("workers=0", "workers"),
         ("renderer=opengl", "renderer"),
         ("data_gen.attitude_deg.roll=[70,80]", "max_ray_angle_deg"),
+        ("kill_after_chunks=0", "kill_after_chunks"),
+        ("kill_after_chunks=-2", "kill_after_chunks"),
+        ("kill_after_chunks=1.5", "kill_after_chunks"),
     ],
 )
 def test_bad_config_fails_before_any_work(generate_cfg, tmp_path, override, setting):
@@ -267,31 +271,42 @@ def test_incomplete_data_set_is_a_clear_error(generate_cfg, tmp_path):
 
 
 def test_really_killed_process_resumes_with_every_sample_once(generate_cfg, tmp_path):
-    """SIGKILL a command-line run mid-way, start the same command again, compare with an uninterrupted run."""
-    import os
-    import signal
-    import time
-
+    """A command-line run SIGKILLs itself after two chunks (kill_after_chunks: no polling, no race with the run);
+    the same command without it finishes, and the data set equals an uninterrupted run's."""
     out = tmp_path / "killed"
-    command = [sys.executable, "-m", "data_gen.generate", "data_gen=quick", "num_pairs=40", "chunk_size=4",
-               "workers=1", "progress=false", f"out={out}", f"hydra.run.dir={tmp_path / 'hydra'}"]
-    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        time.sleep(0.2)
-        if (out / "zarr.json").exists() and zarr.open_group(str(out), mode="r")["done"][:].sum() >= 8:
-            break
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
-    done_before = int(zarr.open_group(str(out), mode="r")["done"][:].sum())
-    assert 8 <= done_before < 40
-    resumed = run_module(*command[2:])
-    assert f"{40 - done_before} generated now" in resumed.stdout
+    command = ["data_gen.generate", "data_gen=quick", "num_pairs=40", "chunk_size=4", "workers=1", "progress=false",
+               f"out={out}", f"hydra.run.dir={tmp_path / 'hydra'}"]
+    killed = subprocess.run([sys.executable, "-m", *command, "kill_after_chunks=2"], cwd=REPO, capture_output=True,
+                            text=True, timeout=300)
+    assert killed.returncode == -signal.SIGKILL, (killed.returncode, killed.stderr[-3000:])
+    group = zarr.open_group(str(out), mode="r")
+    assert int(group["done"][:].sum()) == 8 and "summary" not in group.attrs
+    resumed = run_module(*command)
+    assert "32 generated now, 8 already done" in resumed.stdout
     reference = tmp_path / "reference"
     generate(generate_cfg("data_gen=quick", "num_pairs=40", out=reference))
     a, b = read_all(reference), read_all(out)
     for name in a:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    # Byte for byte: every stored (compressed) chunk and array description; only the group's attributes differ
+    # (the summary's timings).
+    files = sorted(str(p.relative_to(reference)) for p in reference.rglob("*") if p.is_file())
+    assert files == sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
+    for rel in files:
+        if rel != "zarr.json":
+            assert (reference / rel).read_bytes() == (out / rel).read_bytes(), rel
+    attrs = [dict(zarr.open_group(str(root), mode="r").attrs) for root in (reference, out)]
+    for group_attrs in attrs:
+        group_attrs.pop("summary")
+    assert attrs[0] == attrs[1]
+
+
+def test_kill_after_chunks_is_not_part_of_the_identity(generate_cfg):
+    from data_gen.config import identity
+
+    config, digest = identity(generate_cfg(), 8)
+    assert "kill_after_chunks" not in config
+    assert identity(generate_cfg("kill_after_chunks=3"), 8)[1] == digest
 
 
 def test_in_process_generation_keeps_the_callers_threads(generate_cfg):

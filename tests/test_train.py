@@ -21,7 +21,7 @@ from posenet_lab.models.paper import ALIASES
 from posenet_lab.summary import model_names
 from posenet_lab.train import ConfigError, train
 from posenet_lab.training import NonFiniteLossError
-from posenet_lab.training.run_export import RunError, load_network
+from posenet_lab.runs import RunError, load_network
 
 REPO = Path(__file__).resolve().parents[1]
 SIZES = {"train": 24, "val": 8, "test": 8}
@@ -48,6 +48,8 @@ def make_cfg(tmp_path: Path, data_root: Path, *overrides: str):
         "trainer.enable_progress_bar=false",
         "trainer.accelerator=cpu",
     ]
+    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    base = [b for b in base if b.split("=", 1)[0].lstrip("+") not in keys]  # an override replaces the default
     cfg = compose("train", base + list(overrides), return_hydra_config=True)
     with open_dict(cfg):
         cfg.paths.output_dir = str(tmp_path / "run")
@@ -66,7 +68,7 @@ def test_train_config_composes_with_every_group():
     cfg = compose("train", ["model=pyramid4", "loss=photometric"])
     assert set(cfg) >= {"data", "model", "loss", "optimizer", "trainer", "callbacks", "logger", "paths"}
     assert cfg.optimizer.lr == 2e-4 and list(cfg.optimizer.betas) == [0.9, 0.999]
-    assert list(cfg.optimizer.milestones) == [5, 10, 15, 20] and cfg.trainer.max_epochs == 25
+    assert list(cfg.scheduler.milestones) == [5, 10, 15, 20] and cfg.trainer.max_epochs == 25
     assert cfg.data.batch_size == 16 and cfg.bidirectional
 
 
@@ -93,11 +95,8 @@ def test_train_test_export_round_trip(tmp_path, tiny_data):
     assert metrics["export"]["onnx"] <= 1e-4
     for name in ("model.onnx", "model.pt2", "model.torchscript.pt", "README.md", "io.json"):
         assert (run / "export" / name).exists(), name
-    # Rebuilt from the run's own saved config: four blocks of table1_row8, not the default icstn3.
-    (run / ".hydra").mkdir(exist_ok=True)
-    from omegaconf import OmegaConf
-
-    OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
+    # Rebuilt from the config train() saved in the run: four blocks of table1_row8, not the default icstn3.
+    assert (run / "config.yaml").exists()
     net, checkpoint = load_network(run)
     assert len(net.blocks) == 4 and checkpoint.suffix == ".ckpt"
     inputs = example_inputs(net, batch=3)
@@ -112,10 +111,6 @@ def test_train_test_export_round_trip(tmp_path, tiny_data):
 def test_export_cli_uses_the_run_config(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table2_row6", "loss=photometric", *short("export=false", "test=false"))
     run = Path(train(cfg)["run_dir"])
-    from omegaconf import OmegaConf
-
-    (run / ".hydra").mkdir(exist_ok=True)
-    OmegaConf.save(cfg, run / ".hydra" / "config.yaml")
     out = subprocess.run([sys.executable, "-m", "posenet_lab.export", f"run={run}", f"out={tmp_path / 'exp'}"],
                          capture_output=True, text=True, cwd=REPO, timeout=300, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -163,7 +158,7 @@ def test_image_size_mismatch_fails_before_any_work(tmp_path):
 
 def test_loss_that_does_not_fit_the_model_fails_early(tmp_path):
     cfg = make_cfg(tmp_path, tmp_path / "never", "model=table4_row1", "loss=photometric", *short())
-    with pytest.raises(ConfigError, match="tilt networks"):
+    with pytest.raises(ConfigError, match="loss=photometric trains the network output 't'.*outputs \\['tilt'\\]"):
         train(cfg)
 
 

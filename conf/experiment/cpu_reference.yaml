@@ -16,6 +16,7 @@ data:
   num_pairs: {train: 20000, val: 2000, test: 2000}
 optimizer:
   lr: 5.0e-4
+scheduler:
   milestones: [6, 8]
 trainer:
   max_epochs: 10

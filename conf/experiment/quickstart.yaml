@@ -13,6 +13,7 @@ data:
   num_pairs: {train: 1024, val: 128, test: 128}
 optimizer:
   lr: 1.0e-3
+scheduler:
   milestones: [8, 11]
 trainer:
   max_epochs: 14

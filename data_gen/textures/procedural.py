@@ -1,15 +1,25 @@
 """Procedural grey-level textures, each fully determined by a random generator.
 
 Every kind returns a ``(height, width)`` float32 image in [0, 255]. Together with the photographs they give an
-unbounded number of distinct planes without any download.
+unbounded number of distinct planes without any download. A kind is one function registered in
+:data:`PROCEDURAL_KINDS` under the name that ``textures.procedural_kinds`` lists.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
 
+from posenet_lab.registry import Registry
 
+PROCEDURAL_KINDS: Registry[Callable[[np.random.Generator, int, int], np.ndarray]] = Registry(
+    "procedural texture kind", setting="textures.procedural_kinds"
+)
+
+
+@PROCEDURAL_KINDS.register("dead_leaves")
 def dead_leaves(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Occluding discs of random grey levels with power-law radii: natural-image-like edge statistics."""
     image = np.full((height, width), rng.uniform(0, 255), np.float32)
@@ -26,6 +36,7 @@ def dead_leaves(rng: np.random.Generator, height: int, width: int) -> np.ndarray
     return image
 
 
+@PROCEDURAL_KINDS.register("fractal_noise")
 def fractal_noise(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Multi-octave value noise, amplitude ~ 1 / frequency^beta, built coarse to fine (each octave upsampled
     by 2 and refined with fresh noise, so the cost stays near one full-size resize)."""
@@ -44,6 +55,7 @@ def fractal_noise(rng: np.random.Generator, height: int, width: int) -> np.ndarr
     return 255.0 * image / max(float(image.max()), 1e-6)
 
 
+@PROCEDURAL_KINDS.register("shapes")
 def shapes(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Random filled rectangles, ellipses and lines over a smooth gradient: man-made, floor-like scenes."""
     yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
@@ -66,6 +78,7 @@ def shapes(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     return np.clip(image, 0, 255)
 
 
+@PROCEDURAL_KINDS.register("gratings")
 def gratings(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Superposed sinusoidal gratings of random period, direction and phase, modulated by fractal noise so that
     the pattern never repeats exactly (a periodic plane has no unique motion)."""
@@ -83,6 +96,3 @@ def gratings(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     image = image * (0.25 + fractal_noise(rng, height, width) / 255.0)
     image -= image.min()
     return 255.0 * image / max(float(image.max()), 1e-6)
-
-
-KINDS = {"dead_leaves": dead_leaves, "fractal_noise": fractal_noise, "shapes": shapes, "gratings": gratings}

@@ -1,5 +1,11 @@
 """Where plane textures come from: the embedded default (photographs shipped with scikit-image plus procedural
-textures) or any folder of images. Every texture is a float32 grey-level image in [0, 255]."""
+textures) or any folder of images. Every texture is a float32 grey-level image in [0, 255].
+
+A source is one class registered in :data:`TEXTURE_SOURCES` under the name that ``textures.kind`` selects (one
+config ``conf/textures/<name>.yaml`` per source), with a ``from_config(cfg, seed)`` class method that checks its
+settings and builds it, and ``draw(rng, index, attempt, hw) -> Texture``. A source added in a new module of this
+package registers itself: the package imports all of its modules.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +17,11 @@ import cv2
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from . import procedural
+from posenet_lab.registry import Registry
+
+from .procedural import PROCEDURAL_KINDS
+
+TEXTURE_SOURCES: Registry[type] = Registry("texture source", setting="textures.kind")
 
 IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp", ".pgm", ".ppm", ".gif"}
 
@@ -76,20 +86,33 @@ def _augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
     return cv2.LUT(np.ascontiguousarray(image), lut)
 
 
+def _all_kinds() -> tuple[str, ...]:
+    return tuple(PROCEDURAL_KINDS.available())
+
+
+@TEXTURE_SOURCES.register("embedded")
 @dataclass
 class EmbeddedTextures:
     """Photographs from scikit-image's data folder (augmented) and procedural textures."""
 
     photo_fraction: float = 0.5
-    kinds: tuple[str, ...] = tuple(procedural.KINDS)
+    kinds: tuple[str, ...] = field(default_factory=_all_kinds)
     _photos: list[tuple[str, np.ndarray]] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
-        unknown = [k for k in self.kinds if k not in procedural.KINDS]
+        unknown = [k for k in self.kinds if k not in PROCEDURAL_KINDS]
         if unknown:
-            raise ValueError(f"textures.kinds: unknown kind(s) {unknown}; available: {sorted(procedural.KINDS)}")
+            raise ValueError(
+                f"{PROCEDURAL_KINDS.setting}: unknown kind(s) {unknown}; "
+                f"expected some of {PROCEDURAL_KINDS.available()}"
+            )
         if not 0.0 <= self.photo_fraction <= 1.0:
             raise ValueError(f"textures.photo_fraction must be in [0, 1], got {self.photo_fraction}")
+
+    @classmethod
+    def from_config(cls, cfg, seed: int) -> EmbeddedTextures:
+        """From ``conf/textures/embedded.yaml``: ``photo_fraction`` and ``procedural_kinds``."""
+        return cls(photo_fraction=float(cfg.photo_fraction), kinds=tuple(cfg.procedural_kinds))
 
     def _load_photos(self) -> list[tuple[str, np.ndarray]]:
         if not self._photos:
@@ -108,7 +131,7 @@ class EmbeddedTextures:
             name, image = photos[int(rng.integers(len(photos)))]
             return Texture(name, _augment(rng, image))
         kind = self.kinds[int(rng.integers(len(self.kinds)))]
-        return Texture(f"procedural:{kind}", procedural.KINDS[kind](rng, *hw))
+        return Texture(f"procedural:{kind}", PROCEDURAL_KINDS.get(kind)(rng, *hw))
 
 
 def scan_folder(root: str | os.PathLike) -> list[str]:
@@ -124,6 +147,7 @@ def scan_folder(root: str | os.PathLike) -> list[str]:
     return files
 
 
+@TEXTURE_SOURCES.register("folder")
 @dataclass
 class FolderTextures:
     """Every image below ``root`` (e.g. MS-COCO ``train2017``); sample ``i`` first tries file ``perm[i mod n]``
@@ -136,6 +160,16 @@ class FolderTextures:
 
     def __post_init__(self) -> None:
         self._perm = np.random.default_rng([self.seed, 7]).permutation(len(self.files))
+
+    @classmethod
+    def from_config(cls, cfg, seed: int) -> FolderTextures:
+        """From ``conf/textures/folder.yaml``: ``root`` (scanned now) and ``min_size``; fails early when not a
+        single file of the folder can be used."""
+        if not cfg.get("root"):
+            raise ValueError("textures=folder needs textures.root=PATH (a folder of images, searched recursively)")
+        source = cls(str(cfg.root), scan_folder(cfg.root), seed, int(cfg.min_size))
+        source.check_readable()
+        return source
 
     def check_readable(self) -> None:
         """Fail early when not a single file of the folder can be used."""
@@ -157,13 +191,6 @@ class FolderTextures:
 
 
 def build_texture_source(cfg, seed: int):
-    """Instantiate the texture source of a ``textures`` config (``kind: embedded`` or ``kind: folder``)."""
-    if cfg.kind == "embedded":
-        return EmbeddedTextures(photo_fraction=float(cfg.photo_fraction), kinds=tuple(cfg.procedural_kinds))
-    if cfg.kind == "folder":
-        if not cfg.get("root"):
-            raise ValueError("textures=folder needs textures.root=PATH (a folder of images, searched recursively)")
-        source = FolderTextures(str(cfg.root), scan_folder(cfg.root), seed, int(cfg.min_size))
-        source.check_readable()
-        return source
-    raise ValueError(f"textures.kind={cfg.kind!r} is unknown; use 'embedded' or 'folder'")
+    """Instantiate the texture source of a ``textures`` config: the :data:`TEXTURE_SOURCES` entry named by its
+    ``kind`` (``embedded``, ``folder``...)."""
+    return TEXTURE_SOURCES.get(str(cfg.kind)).from_config(cfg, seed)

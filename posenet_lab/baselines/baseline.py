@@ -16,7 +16,10 @@ from .motion import estimate_translation
 
 @dataclass
 class Estimate:
-    t_cam2: np.ndarray  # (3,), zeros on failure
+    """One pair's result: ``t_cam2 (3,)`` (distance-scaled, camera 2 -> camera 1 in camera 2's frame; zeros when
+    ``ok`` is false: fewer than 2 RANSAC inliers), the number of ``inliers`` and of spread ``matches``."""
+
+    t_cam2: np.ndarray
     ok: bool
     inliers: int
     matches: int
@@ -26,7 +29,9 @@ class FeatureBaseline:
     """``estimate(img1, img2, pose, K)``: distance-scaled ``t_cam2`` of one pair.
 
     Args:
-        name: ``sift``, ``orb``, ``akaze``, ``fast`` (FAST + ORB descriptors) or ``fast_klt`` (FAST + KLT).
+        name: a registered baseline (:func:`~posenet_lab.baselines.available`): ``sift``, ``orb``, ``akaze`` (where
+            OpenCV has it), ``fast`` (FAST + ORB descriptors), ``fast_klt`` (FAST + KLT), or one added in
+            :mod:`posenet_lab.baselines.matchers`; an unknown or unusable name raises ``UnknownEntryError``.
         equalize: histogram-equalise both images first.
         max_matches: keep at most this many matches, spread uniformly over image 1 (the paper: 50).
         threshold_px, iterations: RANSAC's inlier threshold (pixels of image 2) and number of 2-point samples.

@@ -1,4 +1,19 @@
-"""OpenCV detectors and matchers for the feature-based baselines."""
+"""The table of feature matchers behind the baselines, the helpers they share, and the spreading of matches.
+
+A matcher turns two ``(H, W) uint8`` grayscale images into matched pixels ``p1 (N, 2)``, ``p2 (N, 2)`` (``(u, v)``,
+``u`` to the right, pixel centres at integers, as OpenCV's keypoints) and a strength ``response (N,)`` per match
+(larger is stronger; :func:`spread` keeps the strongest of each cell). ``MATCHERS`` maps a baseline name to a
+*factory*: a function without arguments that builds the matcher (its detectors) once per :class:`FeatureBaseline`.
+
+Baselines register themselves in the modules of :mod:`posenet_lab.baselines.matchers` (imported as a whole by the
+package), so that adding one is adding one file there::
+
+    @MATCHERS.register("brisk", available=lambda: hasattr(cv2, "BRISK_create"),
+                       absent_reason="BRISK is not in this OpenCV build")
+    def brisk() -> Matcher:
+        detector = cv2.BRISK_create()
+        return lambda img1, img2: matches_by_descriptor(detector, cv2.NORM_HAMMING, img1, img2)
+"""
 
 from __future__ import annotations
 
@@ -7,82 +22,55 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from posenet_lab.registry import Registry
 
-def _detector(factory: str) -> Callable[[], object] | None:
-    return getattr(cv2, factory, None)
+Matches = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""``p1 (N, 2)``, ``p2 (N, 2)`` float64 pixels and ``response (N,)``."""
+
+Matcher = Callable[[np.ndarray, np.ndarray], Matches]
+"""``(img1, img2) (H, W) uint8 -> Matches``."""
+
+MATCHERS: Registry[Callable[[], Matcher]] = Registry("baseline", setting="baselines")
 
 
-def _matches_by_descriptor(detector, norm: int, img1: np.ndarray, img2: np.ndarray, ratio: float = 0.8):
-    k1, d1 = detector.detectAndCompute(img1, None)
-    k2, d2 = detector.detectAndCompute(img2, None)
-    if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
-        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
-    pairs = cv2.BFMatcher(norm).knnMatch(d1, d2, k=2)
+def no_matches() -> Matches:
+    """The empty result (too few keypoints or descriptors)."""
+    return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+
+
+def ratio_test_matches(keypoints1, descriptors1, keypoints2, descriptors2, norm: int, ratio: float = 0.8) -> Matches:
+    """Brute-force 2-nearest-neighbour matching with Lowe's ratio test (``norm``: ``cv2.NORM_L2`` for float
+    descriptors, ``cv2.NORM_HAMMING`` for binary ones); the response is that of image 1's keypoint."""
+    if descriptors1 is None or descriptors2 is None or len(keypoints1) < 2 or len(keypoints2) < 2:
+        return no_matches()
+    pairs = cv2.BFMatcher(norm).knnMatch(descriptors1, descriptors2, k=2)
     good = [m[0] for m in pairs if len(m) == 2 and m[0].distance < ratio * m[1].distance]
-    p1 = np.array([k1[m.queryIdx].pt for m in good]).reshape(-1, 2)
-    p2 = np.array([k2[m.trainIdx].pt for m in good]).reshape(-1, 2)
-    response = np.array([k1[m.queryIdx].response for m in good])
+    p1 = np.array([keypoints1[m.queryIdx].pt for m in good], dtype=np.float64).reshape(-1, 2)
+    p2 = np.array([keypoints2[m.trainIdx].pt for m in good], dtype=np.float64).reshape(-1, 2)
+    response = np.array([keypoints1[m.queryIdx].response for m in good], dtype=np.float64)
     return p1, p2, response
 
 
-def _fast_orb(img1, img2):
-    """FAST corners described by ORB's rotated BRIEF (BRIEF alone lives in opencv-contrib)."""
-    fast = cv2.FastFeatureDetector_create(threshold=20)
-    orb = cv2.ORB_create()
-    k1 = fast.detect(img1, None)
-    k2 = fast.detect(img2, None)
-    k1, d1 = orb.compute(img1, k1)
-    k2, d2 = orb.compute(img2, k2)
-    if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
-        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
-    pairs = cv2.BFMatcher(cv2.NORM_HAMMING).knnMatch(d1, d2, k=2)
-    good = [m[0] for m in pairs if len(m) == 2 and m[0].distance < 0.8 * m[1].distance]
-    p1 = np.array([k1[m.queryIdx].pt for m in good]).reshape(-1, 2)
-    p2 = np.array([k2[m.trainIdx].pt for m in good]).reshape(-1, 2)
-    return p1, p2, np.array([k1[m.queryIdx].response for m in good])
+def matches_by_descriptor(detector, norm: int, img1: np.ndarray, img2: np.ndarray, ratio: float = 0.8) -> Matches:
+    """Matches of an OpenCV ``Feature2D`` that detects and describes (``detectAndCompute``) in both images."""
+    k1, d1 = detector.detectAndCompute(img1, None)
+    k2, d2 = detector.detectAndCompute(img2, None)
+    return ratio_test_matches(k1, d1, k2, d2, norm, ratio)
 
 
-def _fast_klt(img1, img2):
-    """FAST corners of image 1 tracked into image 2 by pyramidal Lucas-Kanade."""
-    keypoints = cv2.FastFeatureDetector_create(threshold=20).detect(img1, None)
-    if len(keypoints) < 2:
-        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
-    keypoints = sorted(keypoints, key=lambda k: -k.response)[:1000]
-    p1 = np.array([k.pt for k in keypoints], dtype=np.float32).reshape(-1, 1, 2)
-    p2, status, _ = cv2.calcOpticalFlowPyrLK(img1, img2, p1, None, winSize=(21, 21), maxLevel=3)
-    ok = status.reshape(-1) == 1
-    return p1.reshape(-1, 2)[ok].astype(np.float64), p2.reshape(-1, 2)[ok].astype(np.float64), \
-        np.array([k.response for k in keypoints])[ok]
+def matcher(name: str) -> Matcher:
+    """The matcher of the baseline called ``name`` (built now).
 
-
-def matcher(name: str) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``(img1, img2) uint8 -> p1 (N, 2), p2 (N, 2), response (N,)`` for a baseline name."""
-    if name == "sift":
-        detector = cv2.SIFT_create()
-        return lambda a, b: _matches_by_descriptor(detector, cv2.NORM_L2, a, b)
-    if name == "orb":
-        detector = cv2.ORB_create(nfeatures=2000)
-        return lambda a, b: _matches_by_descriptor(detector, cv2.NORM_HAMMING, a, b)
-    if name == "akaze":
-        if _detector("AKAZE_create") is None:
-            raise ValueError(f"baseline 'akaze' is not in this OpenCV build ({cv2.__version__}); "
-                             f"available: {', '.join(available())}")
-        detector = cv2.AKAZE_create()
-        return lambda a, b: _matches_by_descriptor(detector, cv2.NORM_HAMMING, a, b)
-    if name == "fast":
-        return _fast_orb
-    if name == "fast_klt":
-        return _fast_klt
-    if name == "surf":
-        raise ValueError("baseline 'surf' is non-free: no pip wheel of OpenCV ships it (use sift, orb, akaze, fast)")
-    raise ValueError(f"baseline {name!r} is unknown; available: {', '.join(available())}")
+    Raises:
+        UnknownEntryError: (a ``ValueError``) ``name`` is not registered, or not usable with this OpenCV build;
+            the message names the setting ``baselines`` and lists :func:`available`.
+    """
+    return MATCHERS.get(name)()
 
 
 def available() -> list[str]:
-    names = ["sift", "orb", "fast", "fast_klt"]
-    if _detector("AKAZE_create") is not None:
-        names.insert(2, "akaze")
-    return names
+    """The baselines usable on this machine, in registration order (derived from :data:`MATCHERS`)."""
+    return MATCHERS.available()
 
 
 def spread(p1: np.ndarray, p2: np.ndarray, response: np.ndarray, count: int, image_hw: tuple[int, int]):

@@ -8,6 +8,7 @@ from pathlib import Path
 import lightning as L
 from torch.utils.data import DataLoader
 
+from .augment import build_augmentation
 from .dataset import PairDataset
 from .embedded import ensure_generated
 from .sampler import ChunkShuffleSampler
@@ -28,6 +29,8 @@ class PairDataModule(L.LightningDataModule):
         num_workers: loader processes; ``None``: every core but one.
         seed, generate_workers, num_pairs: the generated data's seed, processes and split sizes
             (``{train: N, ...}``; ``None`` keeps the preset's sizes).
+        augment, augment_settings: photometric augmentation of the training batches on the training device
+            (:mod:`posenet_lab.data.augment`; ``None``: off, as the paper).
     """
 
     def __init__(
@@ -42,6 +45,8 @@ class PairDataModule(L.LightningDataModule):
         seed: int = 0,
         generate_workers: int | None = None,
         num_pairs: dict | None = None,
+        augment: str | None = None,
+        augment_settings: dict | None = None,
     ) -> None:
         super().__init__()
         if generate is not None and format != "native":
@@ -52,6 +57,7 @@ class PairDataModule(L.LightningDataModule):
         self.batch_size, self.pin_memory, self.seed = int(batch_size), pin_memory, int(seed)
         self.num_workers = max(0, (os.cpu_count() or 1) - 1) if num_workers is None else int(num_workers)
         self.generate_workers, self.num_pairs = generate_workers, dict(num_pairs or {})
+        self.augment = build_augmentation(augment, augment_settings)  # a bad name fails here, before any work
         self.datasets: dict[str, PairDataset] = {}
         self._prepared = False
 
@@ -95,6 +101,13 @@ class PairDataModule(L.LightningDataModule):
             persistent_workers=self.num_workers > 0,
             drop_last=shuffle and len(dataset) >= self.batch_size,
         )
+
+    def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
+        """Augment training batches once they are on the training device (validation and test stay as stored)."""
+        if self.augment is not None and self.trainer is not None and self.trainer.training:
+            batch = dict(batch)
+            batch["img1"], batch["img2"] = self.augment(batch["img1"], batch["img2"])
+        return batch
 
     def train_dataloader(self) -> DataLoader:
         return self._loader("train", shuffle=True)

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from data_gen.datasets import FORMATS, open_pairs
+from data_gen.datasets import DATA_FORMATS, open_pairs
 from posenet_lab.geometry import TARGETS, pair_homo8
 
 
@@ -21,8 +21,7 @@ class PairDataset(Dataset):
     """
 
     def __init__(self, root: str | Path, format: str = "native", target: str = "mid") -> None:
-        if format not in FORMATS:
-            raise ValueError(f"data.format={format!r} is unknown; expected one of {FORMATS}")
+        DATA_FORMATS.get(format)  # an unknown format fails here, naming data.format and listing the formats
         if target not in TARGETS:
             raise ValueError(f"data.target={target!r} is unknown; expected one of {TARGETS}")
         self.root, self.format, self.target = Path(root), format, target
@@ -33,7 +32,7 @@ class PairDataset(Dataset):
         if self.num_pairs == 0:
             raise ValueError(f"data set {str(self.root)!r} holds no pairs")
         self.image_hw = tuple(pairs.pair(0)[0].shape)
-        self.chunk_size = int(pairs.group.attrs["chunk_size"]) if format == "native" else 1
+        self.chunk_size = int(pairs.chunk_size)
         self._pairs = None
         self._chunk: tuple[int, tuple] | None = None
 

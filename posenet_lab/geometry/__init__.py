@@ -10,6 +10,15 @@ from .camera import (
     intrinsics_at_stride,
     pixel_homography,
 )
+from .homo8 import (
+    homo8_attitude,
+    homo8_rotation,
+    homo8_tilt,
+    homo8_translation,
+    make_homo8,
+    with_translation,
+    without_prior,
+)
 from .homography import (
     camera_H_plane,
     compose_translation,
@@ -46,13 +55,18 @@ __all__ = [
     "euler_rates_from_body_rates",
     "euler_to_rotation",
     "exposure_poses",
+    "homo8_attitude",
     "homo8_from_poses",
+    "homo8_rotation",
+    "homo8_tilt",
+    "homo8_translation",
     "homography_from_homo8",
     "homography_from_rtn",
     "intrinsics_at_stride",
     "inverse_3x3",
     "invert_homo8",
     "invert_rtn",
+    "make_homo8",
     "motion_flow",
     "pair_homo8",
     "pixel_grid",
@@ -65,5 +79,7 @@ __all__ = [
     "tilt_from_plane_normal",
     "transform_pixels",
     "warp_by_homography",
+    "with_translation",
+    "without_prior",
     "wrap_angle",
 ]

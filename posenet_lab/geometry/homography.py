@@ -17,6 +17,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
+from .homo8 import homo8_rotation, homo8_tilt, homo8_translation, make_homo8
 from .rotations import (
     _check_last_dim,
     _check_matrix,
@@ -76,13 +77,14 @@ def homography_from_rtn(cam2_R_cam1: Tensor, t_cam2: Tensor, n_cam1: Tensor) -> 
 def homo8_from_poses(pose1: Tensor, pose2: Tensor) -> Tensor:
     """``(..., 6)`` pose rows of camera 1 and camera 2 -> ``(..., 8)`` ground-truth homo8 (camera 1 -> 2)."""
     cam2_R_cam1, t_cam2, _ = relative_pose(pose1, pose2)
-    return torch.cat([pose1[..., :2], rotation_to_euler(cam2_R_cam1), t_cam2], dim=-1)
+    return make_homo8(pose1[..., :2], rotation_to_euler(cam2_R_cam1), t_cam2)
 
 
 def rtn_from_homo8(homo8: Tensor) -> tuple[Tensor, Tensor, Tensor]:
     """``(..., 8)`` homo8 -> ``cam2_R_cam1 (..., 3, 3)``, ``t_cam2 (..., 3)``, ``n_cam1 (..., 3)``."""
     _check_last_dim(homo8, 8, "homo8")
-    return euler_to_rotation(homo8[..., 2:5]), homo8[..., 5:8], plane_normal_in_camera(homo8[..., 0:2])
+    return (euler_to_rotation(homo8_rotation(homo8)), homo8_translation(homo8),
+            plane_normal_in_camera(homo8_tilt(homo8)))
 
 
 def homography_from_homo8(homo8: Tensor) -> Tensor:
@@ -106,7 +108,7 @@ def invert_rtn(cam2_R_cam1: Tensor, t_cam2: Tensor, n_cam1: Tensor) -> tuple[Ten
 def invert_homo8(homo8: Tensor) -> Tensor:
     """homo8 of the pair camera 1 -> camera 2 -> homo8 of camera 2 -> camera 1 (``(..., 8)``)."""
     cam1_R_cam2, t_cam1, n_cam2 = invert_rtn(*rtn_from_homo8(homo8))
-    return torch.cat([tilt_from_plane_normal(n_cam2), rotation_to_euler(cam1_R_cam2), t_cam1], dim=-1)
+    return make_homo8(tilt_from_plane_normal(n_cam2), rotation_to_euler(cam1_R_cam2), t_cam1)
 
 
 def compose_translation(t_cam2: Tensor, cam2_R_cam1: Tensor, delta_t_cam1: Tensor) -> Tensor:

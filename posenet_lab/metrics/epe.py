@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from posenet_lab.geometry import euler_to_rotation
+from posenet_lab.geometry import euler_to_rotation, homo8_rotation, homo8_tilt, homo8_translation
 
 AXES = ("x", "y", "z")
 
@@ -16,15 +16,15 @@ def heading_free_world_R_cam2(homo8: Tensor) -> Tensor:
     The homo8 holds camera 1's tilt and the relative rotation but no absolute yaw, so errors are reported in the
     world frame rotated about gravity by camera 1's yaw: x, y horizontal, z along gravity.
     """
-    tilt = torch.cat([homo8[:, :2], torch.zeros_like(homo8[:, :1])], dim=-1)
-    cam1_R_world = euler_to_rotation(tilt)
-    cam2_R_world = euler_to_rotation(homo8[:, 2:5]) @ cam1_R_world
+    tilt = homo8_tilt(homo8)
+    cam1_R_world = euler_to_rotation(torch.cat([tilt, torch.zeros_like(tilt[:, :1])], dim=-1))
+    cam2_R_world = euler_to_rotation(homo8_rotation(homo8)) @ cam1_R_world
     return cam2_R_world.transpose(-1, -2)
 
 
 def epe_world(t_pred_cam2: Tensor, homo8_true: Tensor) -> Tensor:
     """``(B, 3)`` predicted minus true ``t_cam2``, rotated into the heading-free world frame."""
-    error_cam2 = t_pred_cam2 - homo8_true[:, 5:8]
+    error_cam2 = t_pred_cam2 - homo8_translation(homo8_true)
     return (heading_free_world_R_cam2(homo8_true) @ error_cam2.unsqueeze(-1)).squeeze(-1)
 
 

@@ -15,18 +15,30 @@ from posenet_lab.geometry import Intrinsics
 class CascadeOutput:
     """What a cascade returns for losses and dashboards.
 
+    Every network returns one (``net.cascade(img1, img2, pose, return_warps)``); which fields it fills follows
+    from its ``output_names``: ``t`` (translation networks) fills ``t_cam2``, ``tilt`` (tilt heads) ``tilt``.
+
     Attributes:
         t_cam2: per block, ``(B, 3)`` distance-scaled translation after that block (camera 2 -> camera 1, in
             camera 2's frame): the multi-stage losses use them all, the last is the prediction.
+        tilt: ``(B, 2)`` camera 1's roll and pitch (rad), for a tilt head.
         img2_warped: ``(B, 1, H, W)`` image 2 warped into camera 1 by the translation before the first block
             (index 0: derotated, with the prior) and after every block (index ``k``); empty unless asked for.
         valid: ``(B, 1, H, W)`` masks of the pixels that sampled inside image 2, one per entry of
             ``img2_warped``.
     """
 
-    t_cam2: list[Tensor]
+    t_cam2: list[Tensor] = field(default_factory=list)
+    tilt: Tensor | None = None
     img2_warped: list[Tensor] = field(default_factory=list)
     valid: list[Tensor] = field(default_factory=list)
+
+    def final(self, name: str) -> Tensor:
+        """The network's final value of the output ``name`` (one of its ``output_names``)."""
+        value = self.t_cam2[-1] if name == "t" and self.t_cam2 else getattr(self, name, None)
+        if value is None:
+            raise KeyError(f"the network returned no output {name!r}")
+        return value
 
     def add_warp(self, warped: Tensor, valid: Tensor) -> None:
         self.img2_warped.append(warped)

@@ -8,10 +8,10 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from posenet_lab.geometry import euler_to_rotation, pixel_homography, warp_by_homography
+from posenet_lab.geometry import euler_to_rotation, homo8_rotation, pixel_homography, warp_by_homography
 
 from .block import build_block
-from .cascade_io import check_pair, default_intrinsics, full_precision
+from .cascade_io import CascadeOutput, check_pair, default_intrinsics, full_precision
 from .errors import ModelConfigError
 from .layers import init_paper_weights
 from .receptive_field import receptive_field
@@ -20,7 +20,7 @@ from .receptive_field import receptive_field
 class TiltNet(nn.Module):
     """``img1, img2 (B, 1, H, W), pose (B, 8) -> tilt (B, 2)``: camera 1's roll and pitch in radians.
 
-    Only the relative rotation ``pose[:, 2:5]`` is used (to derotate image 2); the tilt and translation entries
+    Only the relative rotation (``homo8_rotation(pose)``) is used (to derotate image 2); the tilt and translation entries
     of ``pose`` are ignored, since the tilt is what the network predicts.
 
     Args:
@@ -62,10 +62,17 @@ class TiltNet(nn.Module):
     def derotate(self, img2: Tensor, pose: Tensor) -> tuple[Tensor, Tensor]:
         """Image 2 warped into camera 1 by the relative rotation alone, and its validity mask."""
         with full_precision(img2):
-            cam2_R_cam1 = euler_to_rotation(pose[:, 2:5].float())
+            cam2_R_cam1 = euler_to_rotation(homo8_rotation(pose).float())
             return warp_by_homography(img2, pixel_homography(cam2_R_cam1, self.K))
 
     def forward(self, img1: Tensor, img2: Tensor, pose: Tensor) -> Tensor:
+        return self.cascade(img1, img2, pose, return_warps=False).tilt
+
+    def cascade(self, img1: Tensor, img2: Tensor, pose: Tensor, return_warps: bool = False) -> CascadeOutput:
+        """The tilt, and with ``return_warps`` the derotated image 2 and its validity mask (one stage)."""
         check_pair(img1, img2, pose, self.image_hw, self.name)
-        derotated, _ = self.derotate(img2, pose)
-        return self.block(torch.cat([img1, derotated], dim=1)).float()
+        derotated, valid = self.derotate(img2, pose)
+        out = CascadeOutput(tilt=self.block(torch.cat([img1, derotated], dim=1)).float())
+        if return_warps:
+            out.add_warp(derotated, valid)
+        return out

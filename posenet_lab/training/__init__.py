@@ -1,6 +1,5 @@
-"""Training: the LightningModule, the objectives, dashboard figures."""
+"""Training: the LightningModule, per-output validation metrics, dashboard figures and logging."""
 
-from .losses import LOSSES, LossConfig
 from .module import NonFiniteLossError, PoseNetModule
 
-__all__ = ["LOSSES", "LossConfig", "NonFiniteLossError", "PoseNetModule"]
+__all__ = ["NonFiniteLossError", "PoseNetModule"]

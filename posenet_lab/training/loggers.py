@@ -31,3 +31,61 @@ def wandb_logger(save_dir: str, project: str, name: str | None = None, group: st
     Path(save_dir).mkdir(parents=True, exist_ok=True)
     return WandbLogger(save_dir=save_dir, project=project, name=name, group=group, tags=list(tags or []),
                        offline=offline, **kwargs)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The run's hyper-parameters beside its final numbers: one row per run in TensorBoard's HParams tab and W&B's
+# run table, so that the jobs of a sweep compare side by side.
+
+HPARAM_GROUPS = ("loss", "optimizer", "scheduler", "data")
+HPARAM_KEYS = ("seed", "bidirectional", "trainer.max_epochs", "trainer.precision", "trainer.accumulate_grad_batches")
+
+
+def _scalar(value):
+    if isinstance(value, bool | int | float | str):
+        return value
+    return "null" if value is None else str(value)
+
+
+def _flatten(prefix: str, value, out: dict) -> None:
+    if isinstance(value, dict):
+        for key, item in value.items():
+            _flatten(f"{prefix}.{key}" if prefix else str(key), item, out)
+    else:
+        out[prefix] = _scalar(value)
+
+
+def run_hparams(config: dict) -> dict[str, bool | int | float | str]:
+    """The settings that tell the runs of a sweep apart, flat (``optimizer.lr``, ``loss._target_``...): the model's
+    name, the loss, optimizer, scheduler and data groups, the seed and a few trainer settings."""
+    out: dict = {"model": _scalar(config.get("model", {}).get("name"))}
+    for group in HPARAM_GROUPS:
+        _flatten(group, config.get(group) or {}, out)
+    for dotted in HPARAM_KEYS:
+        node = config
+        for part in dotted.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        out[dotted] = _scalar(node)
+    return out
+
+
+def log_hparams_with_metrics(loggers, hparams: dict, metrics: dict[str, float]) -> None:
+    """Write ``hparams`` with the names of the final ``metrics`` for each logger that keeps a run table.
+
+    TensorBoard: an HParams session whose metric columns are the scalars the run already logged (``val/epe``,
+    ``test/*``: their last values fill the table, nothing is logged twice). W&B: the run's summary.
+    """
+    finite = {k: float(v) for k, v in metrics.items() if isinstance(v, int | float) and v == v}
+    for logger in loggers:
+        experiment = getattr(logger, "experiment", None)
+        if hasattr(experiment, "_get_file_writer"):  # TensorBoard's SummaryWriter
+            from torch.utils.tensorboard.summary import hparams as hparams_summary
+
+            writer = experiment._get_file_writer()
+            if writer is None:  # a stand-in logger (fast_dev_run)
+                continue
+            for summary in hparams_summary(hparams, finite):
+                writer.add_summary(summary)
+            writer.flush()
+        elif hasattr(experiment, "summary"):  # a W&B run
+            experiment.summary.update(finite)

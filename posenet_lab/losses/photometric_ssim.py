@@ -1,0 +1,55 @@
+"""Self-supervised SSIM + L1 photometric loss (the Monodepth2 form), with ``kornia.losses.ssim_loss``.
+
+Per pixel ``alpha_ssim * (1 - SSIM) / 2 + (1 - alpha_ssim) * |img2_warped - img1|`` (Godard et al., "Digging
+Into Self-Supervised Monocular Depth Estimation", ICCV 2019: alpha 0.85, 3 x 3 windows), averaged over the
+pixels whose whole SSIM window sampled inside image 2. SSIM compares local structure, so it is less sensitive
+than the paper's Charbonnier to brightness and contrast differences between the two frames (real cameras).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from posenet_lab.models import CascadeOutput
+
+from .base import Loss, TrainingBatch
+
+
+def ssim_l1(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
+            window_size: int = 3) -> Tensor:
+    """Mean SSIM + L1 error over the valid pixels of the batch (a scalar); shapes ``(B, 1, H, W)``."""
+    from kornia.losses import ssim_loss  # imported here: only runs that use this loss pay for it
+
+    dssim = ssim_loss(img1, img2_warped, window_size, max_val=1.0, reduction="none")
+    error = alpha_ssim * dssim + (1 - alpha_ssim) * (img2_warped - img1).abs()
+    # Keep the pixels whose SSIM window lies wholly inside the valid region (an erosion of the mask).
+    inside = -F.max_pool2d(-valid.to(error.dtype), window_size, stride=1, padding=window_size // 2)
+    return torch.dot(error.flatten(), inside.flatten()) / inside.sum().clamp_min(1.0)
+
+
+class PhotometricSSIMLoss(Loss):
+    """Self-supervised: :func:`ssim_l1` of each stage's warped image 2 against image 1, weighted over the blocks.
+
+    Args:
+        alpha_ssim: weight of the SSIM term (Monodepth2: 0.85); the rest is L1.
+        window_size: SSIM's Gaussian window (odd).
+        weights: as :class:`~posenet_lab.losses.Loss`.
+    """
+
+    name = "photometric_ssim"
+    trains = "t"
+    needs_warps = True
+
+    def __init__(self, alpha_ssim: float = 0.85, window_size: int = 3, weights="multistage") -> None:
+        super().__init__(weights=weights)
+        if not 0.0 <= float(alpha_ssim) <= 1.0:
+            raise ValueError(f"loss.alpha_ssim={alpha_ssim} must lie in [0, 1]")
+        if int(window_size) < 1 or int(window_size) % 2 == 0:
+            raise ValueError(f"loss.window_size={window_size} must be a positive odd number")
+        self.alpha_ssim, self.window_size = float(alpha_ssim), int(window_size)
+
+    def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
+        return [ssim_l1(batch.img1, w, v, self.alpha_ssim, self.window_size)
+                for w, v in zip(out.img2_warped[1:], out.valid[1:])]

@@ -1,0 +1,254 @@
+"""The run folder, shared by train, evaluate, export and report.
+
+A run folder (``RUN_DIR``) holds::
+
+    config.yaml           the run's resolved config, written by ``train()`` before any work (the model is always
+                          rebuilt from it, never from today's defaults); older runs have only .hydra/config.yaml
+    checkpoints/          epoch_NNN.ckpt (the best by val/epe) and last.ckpt
+    metrics.json          the final and test metrics
+    export/               model.onnx, model.pt2, model.torchscript.pt, io.json, README.md
+    eval/<data set>/      metrics.json, predictions.npz and plots of each evaluation
+    tensorboard/, csv/    the loggers' files
+    figures/              the validation pair of every few epochs
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from hydra.utils import get_class, instantiate
+from omegaconf import DictConfig, OmegaConf
+from torch import nn
+
+from posenet_lab.models.export import (
+    export_onnx,
+    export_program,
+    export_torchscript,
+    max_difference,
+    onnx_session,
+)
+
+CONFIG_FILE = "config.yaml"
+HYDRA_CONFIG = Path(".hydra") / "config.yaml"
+ONNX_TOLERANCE = 1e-4
+
+
+class RunError(RuntimeError):
+    """A run folder without what is needed (config, checkpoint) or with a corrupt checkpoint."""
+
+
+def config_path(run_dir: str | Path) -> Path | None:
+    """The run's config file (``config.yaml``, or ``.hydra/config.yaml`` for runs of older versions)."""
+    for candidate in (Path(run_dir) / CONFIG_FILE, Path(run_dir) / HYDRA_CONFIG):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def is_run(path: str | Path) -> bool:
+    return config_path(path) is not None
+
+
+def write_config(run_dir: str | Path, cfg: DictConfig) -> Path:
+    """Write the resolved ``cfg`` (without Hydra's own node) as ``RUN_DIR/config.yaml``."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    container.pop("hydra", None)
+    path = Path(run_dir) / CONFIG_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    OmegaConf.save(OmegaConf.create(container), path)
+    return path
+
+
+def run_config(run_dir: str | Path) -> DictConfig:
+    """The run's own config, never the current defaults."""
+    path = config_path(run_dir)
+    if path is None:
+        raise RunError(f"{str(Path(run_dir) / CONFIG_FILE)!r} not found: {str(run_dir)!r} is not a training run "
+                       "folder")
+    return OmegaConf.load(path)
+
+
+def loss_name(loss_cfg: DictConfig) -> str:
+    """The short name of a run's loss (``supervised``, ``photometric``...), for reports."""
+    if loss_cfg.get("name"):  # configs of runs before losses were objects
+        return str(loss_cfg.name)
+    return str(getattr(get_class(loss_cfg._target_), "name", loss_cfg._target_.rsplit(".", 1)[-1]))
+
+
+def find_checkpoint(run_dir: str | Path, which: str = "best") -> Path:
+    """``best`` (the checkpoint callback's choice), ``last``, or a path."""
+    run_dir = Path(run_dir)
+    if which not in ("best", "last"):
+        path = Path(which)
+        if not path.exists():
+            raise RunError(f"checkpoint {str(path)!r} does not exist")
+        return path
+    folder = run_dir / "checkpoints"
+    last = folder / "last.ckpt"
+    if which == "best":
+        best = sorted(p for p in folder.glob("*.ckpt") if p.name != "last.ckpt")
+        if best:
+            return best[-1]
+    if last.exists():
+        return last
+    raise RunError(f"no checkpoint in {str(folder)!r}: the run has not finished an epoch")
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """``torch.load(weights_only=True)``; a file that is not a checkpoint gives an error naming it."""
+    try:
+        checkpoint = torch.load(str(path), map_location="cpu", weights_only=True)
+    except Exception as error:  # noqa: BLE001 - torch raises several types for truncated or foreign files
+        raise RunError(f"checkpoint {str(path)!r} cannot be read ({type(error).__name__}: {error})") from None
+    if not isinstance(checkpoint, dict) or "state_dict" not in checkpoint:
+        raise RunError(f"{str(path)!r} is not a Lightning checkpoint (no state_dict)")
+    return checkpoint
+
+
+def network_state(checkpoint: dict) -> dict:
+    """The network's weights inside a LightningModule checkpoint (keys ``net.*``)."""
+    return {k[len("net."):]: v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
+
+
+def load_network(run_dir: str | Path, which: str = "best") -> tuple[nn.Module, Path]:
+    """The run's network with the weights of its ``which`` checkpoint, in eval mode."""
+    cfg = run_config(run_dir)
+    net = instantiate(cfg.model)
+    path = find_checkpoint(run_dir, which)
+    try:
+        net.load_state_dict(network_state(load_checkpoint(path)))
+    except RuntimeError as error:
+        if isinstance(error, RunError):
+            raise
+        raise RunError(f"checkpoint {str(path)!r} does not fit the run's model {cfg.model.get('name')}: {error}") from None
+    return net.eval(), path
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run folder and the places inside it (see the module's docstring)."""
+
+    path: Path
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", Path(self.path))
+
+    @property
+    def config(self) -> DictConfig:
+        return run_config(self.path)
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.path / "checkpoints"
+
+    @property
+    def export_dir(self) -> Path:
+        return self.path / "export"
+
+    @property
+    def tensorboard_dir(self) -> Path:
+        return self.path / "tensorboard"
+
+    def eval_dir(self, data_name: str) -> Path:
+        return self.path / "eval" / data_name
+
+    def checkpoint(self, which: str = "best") -> Path:
+        return find_checkpoint(self.path, which)
+
+    def network(self, which: str = "best") -> tuple[nn.Module, Path]:
+        return load_network(self.path, which)
+
+    def metrics(self) -> dict:
+        path = self.path / "metrics.json"
+        return json.loads(path.read_text()) if path.exists() else {}
+
+    def evaluations(self) -> dict[str, dict]:
+        return {p.parent.name: json.loads(p.read_text()) for p in sorted((self.path / "eval").glob("*/metrics.json"))}
+
+
+def find_runs(paths: list[Path]) -> list[Path]:
+    """Run folders at or directly below each path (a sweep's job folders, in job order)."""
+    runs = []
+    for path in map(Path, paths):
+        if not path.exists():
+            raise RunError(f"{str(path)!r} does not exist")
+        if is_run(path):
+            runs.append(path)
+        else:
+            jobs = sorted((p for p in path.iterdir() if is_run(p)), key=lambda p: (len(p.name), p.name))
+            if not jobs:
+                raise RunError(f"{str(path)!r} is neither a training run nor a sweep of runs")
+            runs += jobs
+    return runs
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Export
+
+IO_INPUTS = {
+    "img1": "(B, 1, H, W) float32 in [0, 1]: the first grayscale image",
+    "img2": "(B, 1, H, W) float32 in [0, 1]: the second image",
+    "pose": "(B, 8) float32 homo8 [roll1, pitch1, roll_rel, pitch_rel, yaw_rel, tx, ty, tz]: camera 1's tilt "
+    "(IMU), the Z-Y-X Euler angles of cam2_R_cam1 (IMU), the initial translation guess (zeros or a prior)",
+}
+IO_OUTPUTS = {
+    "t": "(B, 3) float32: distance-scaled translation from camera 2 to camera 1 in camera 2's frame",
+    "tilt": "(B, 2) float32: camera 1's roll and pitch (rad)",
+}
+CONVENTIONS = "shared/spec/CONVENTIONS.md: world x north, y east, z down; camera z the optical axis"
+
+
+def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None = None) -> dict:
+    """Write ``model.onnx`` (verified with ONNX Runtime), ``model.pt2`` and ``model.torchscript.pt`` with a
+    ``README.md`` and ``io.json`` describing the inputs and outputs; returns what was written and the check."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    net = net.eval().cpu()
+    onnx_path = export_onnx(net, out_dir / "model.onnx")
+    program = export_program(net, out_dir / "model.pt2")
+    traced = export_torchscript(net, out_dir / "model.torchscript.pt")
+    differences = max_difference(net, {"onnx": onnx_session(onnx_path), "torch_export": program,
+                                       "torchscript": traced})
+    if differences["onnx"] > ONNX_TOLERANCE:
+        raise RunError(f"ONNX Runtime differs from eager by {differences['onnx']:.2e} > {ONNX_TOLERANCE}")
+    height, width = net.image_hw
+    outputs = {name: IO_OUTPUTS.get(name, "see the model's documentation") for name in net.output_names}
+    io = {"inputs": dict(IO_INPUTS), "outputs": outputs, "conventions": CONVENTIONS,
+          "model": getattr(net, "name", type(net).__name__), "image_size": [height, width], "batch": "dynamic",
+          "checkpoint": str(checkpoint) if checkpoint else None, "max_abs_difference_to_eager": differences,
+          "files": ["model.onnx", "model.pt2", "model.torchscript.pt"]}
+    (out_dir / "io.json").write_text(json.dumps(io, indent=2) + "\n")
+    signature = ", ".join(f"{name} {text.split(' float32')[0]}" for name, text in outputs.items())
+    (out_dir / "README.md").write_text(
+        f"# {io['model']}: exported network\n\n"
+        f"`img1 (B,1,{height},{width}), img2 (B,1,{height},{width}), pose (B,8) -> {signature}`, batch dynamic.\n\n"
+        f"- `img1`, `img2`: grayscale in [0, 1].\n"
+        f"- `pose`: {IO_INPUTS['pose']}.\n"
+        + "".join(f"- `{name}`: {text}.\n" for name, text in outputs.items())
+        + f"- Conventions: {CONVENTIONS}.\n\n"
+        "Files: `model.onnx` (ONNX, opset 18; `onnxruntime.InferenceSession`), `model.pt2` (`torch.export.load`), "
+        "`model.torchscript.pt` (`torch.jit.load`, LibTorch `torch::jit::load`).\n"
+        f"Largest difference to the eager model on a check batch: {differences}.\n"
+    )
+    return io
+
+
+__all__ = [
+    "CONFIG_FILE",
+    "Run",
+    "RunError",
+    "config_path",
+    "export_network",
+    "find_checkpoint",
+    "find_runs",
+    "is_run",
+    "load_checkpoint",
+    "load_network",
+    "loss_name",
+    "network_state",
+    "run_config",
+    "write_config",
+]

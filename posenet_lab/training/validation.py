@@ -1,0 +1,111 @@
+"""What validation and test measure for each network output (``net.output_names``), chosen by name.
+
+A network declares its outputs; every output with an entry in :data:`OUTPUT_METRICS` is measured. A new output
+(e.g. a predicted uncertainty) adds one class here, registered under its name; the LightningModule does not
+change. Every metric accumulates per batch and returns its epoch's numbers as ``{stage}/<name>``; one of them
+gives ``{stage}/epe``, the number the best checkpoint is chosen by.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from posenet_lab.geometry import homo8_tilt, homo8_translation
+from posenet_lab.losses import TrainingBatch
+from posenet_lab.metrics import epe_summary, epe_world
+from posenet_lab.models import CascadeOutput
+from posenet_lab.registry import Registry
+
+from .figures import error_panel
+
+Gather = Callable[[list[Tensor]], Tensor]
+
+OUTPUT_METRICS: Registry[type[OutputMetrics]] = Registry("validation metric", setting="net.output_names")
+
+
+class OutputMetrics:
+    """Accumulates one output's errors over an epoch.
+
+    Class attribute ``needs_warps``: the metric reads the warped images (``net.cascade(..., return_warps=True)``).
+    """
+
+    needs_warps = False
+
+    def __init__(self) -> None:
+        self.rows: dict[str, list[Tensor]] = {}
+
+    def add(self, key: str, value: Tensor) -> None:
+        self.rows.setdefault(key, []).append(value.detach().float().cpu())
+
+    def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
+        raise NotImplementedError
+
+    def compute(self, stage: str, gather: Gather) -> dict[str, float]:
+        raise NotImplementedError
+
+    def figure(self, batch: TrainingBatch, out: CascadeOutput) -> np.ndarray | None:
+        """A picture of the first pair for dashboards, or ``None``."""
+        return None
+
+    def reset(self) -> None:
+        self.rows.clear()
+
+
+@OUTPUT_METRICS.register("t")
+class TranslationMetrics(OutputMetrics):
+    """World-frame end-point errors (the paper's), the same for predicting zero, and the mean photometric error
+    over valid pixels before the cascade (derotated) and after the prediction."""
+
+    needs_warps = True
+
+    def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
+        t = out.final("t")
+        self.add("epe", epe_world(t, batch.homo8_true))
+        self.add("zero", epe_world(torch.zeros_like(homo8_translation(batch.homo8_true)), batch.homo8_true))
+        errors = [((w - batch.img1).abs() * v).flatten(1).sum(1) / v.flatten(1).sum(1).clamp_min(1)
+                  for w, v in ((out.img2_warped[0], out.valid[0]), (out.img2_warped[-1], out.valid[-1]))]
+        self.add("photometric", torch.stack(errors, dim=1))
+
+    def compute(self, stage: str, gather: Gather) -> dict[str, float]:
+        metrics = {f"{stage}/{k}": v for k, v in epe_summary(gather(self.rows["epe"])).items()}
+        metrics[f"{stage}/zero_epe"] = epe_summary(gather(self.rows["zero"]))["epe"]
+        before, after = gather(self.rows["photometric"]).mean(dim=0).tolist()
+        metrics[f"{stage}/photometric_derotated"] = before
+        metrics[f"{stage}/photometric"] = after
+        return metrics
+
+    def figure(self, batch: TrainingBatch, out: CascadeOutput) -> np.ndarray | None:
+        return error_panel(batch.img1[0].float(), out.img2_warped[0][0].float(), out.img2_warped[-1][0].float(),
+                           out.valid[0][0].float(), out.valid[-1][0].float())
+
+
+@OUTPUT_METRICS.register("tilt")
+class TiltMetrics(OutputMetrics):
+    """Roll and pitch errors (paper Table IV): standard deviation and median of |error| per angle."""
+
+    def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
+        tilt_true = homo8_tilt(batch.homo8_true)
+        self.add("error", out.final("tilt") - tilt_true)
+        self.add("zero", -tilt_true)
+
+    def compute(self, stage: str, gather: Gather) -> dict[str, float]:
+        errors = gather(self.rows["error"])
+        metrics = {}
+        for k, axis in enumerate(("roll", "pitch")):
+            metrics[f"{stage}/tilt_std_{axis}"] = float(errors[:, k].std()) if len(errors) > 1 else 0.0
+            metrics[f"{stage}/tilt_median_abs_{axis}"] = float(errors[:, k].abs().median())
+        metrics[f"{stage}/epe"] = float(errors.square().mean(0).sqrt().mean())
+        metrics[f"{stage}/zero_epe"] = float(gather(self.rows["zero"]).square().mean(0).sqrt().mean())
+        return metrics
+
+
+def metrics_for(net) -> dict[str, OutputMetrics]:
+    """One accumulator per declared output of ``net`` that has metrics (others are not measured)."""
+    return {name: OUTPUT_METRICS.get(name)() for name in net.output_names if name in OUTPUT_METRICS}
+
+
+__all__ = ["OUTPUT_METRICS", "OutputMetrics", "TiltMetrics", "TranslationMetrics", "metrics_for"]

@@ -1,0 +1,317 @@
+"""The extension points: losses, optimizers and schedulers from config, augmentation, homo8 accessors, runs,
+per-output validation metrics, hyper-parameters beside the final metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from posenet_lab.configs import compose
+from posenet_lab.data.augment import AUGMENTATIONS, build_augmentation
+from posenet_lab.geometry import (
+    homo8_attitude,
+    homo8_rotation,
+    homo8_tilt,
+    homo8_translation,
+    invert_homo8,
+    make_homo8,
+    with_translation,
+    without_prior,
+)
+from posenet_lab.losses import Loss, PhotometricLoss, SupervisedLoss, TiltLoss, TrainingBatch
+from posenet_lab.losses.photometric_ssim import PhotometricSSIMLoss, ssim_l1
+from posenet_lab.models import CascadeOutput
+from posenet_lab.runs import Run, RunError, find_runs, is_run, loss_name, run_config
+from posenet_lab.train import ConfigError, train
+from posenet_lab.training import PoseNetModule
+from posenet_lab.training.loggers import run_hparams
+from posenet_lab.training.validation import OUTPUT_METRICS, TiltMetrics, TranslationMetrics, metrics_for
+
+from .test_train import make_cfg, short, tiny_data  # noqa: F401 - the session fixture
+
+# ---------------------------------------------------------------------------------------------------------------
+# homo8 accessors
+
+
+def test_homo8_accessors_name_the_parts_and_round_trip():
+    tilt, rotation, translation = torch.rand(4, 2), torch.rand(4, 3), torch.rand(4, 3)
+    homo8 = make_homo8(tilt, rotation, translation)
+    assert homo8.shape == (4, 8)
+    assert torch.equal(homo8_tilt(homo8), tilt) and torch.equal(homo8_rotation(homo8), rotation)
+    assert torch.equal(homo8_translation(homo8), translation)
+    assert torch.equal(homo8_attitude(homo8), torch.cat([tilt, rotation], dim=-1))
+    assert torch.equal(homo8_translation(make_homo8(tilt, rotation)), torch.zeros(4, 3))
+
+
+def test_without_prior_and_with_translation_copy_and_keep_the_attitude():
+    homo8 = torch.rand(3, 8)
+    before = homo8.clone()
+    zero = without_prior(homo8)
+    assert torch.equal(homo8, before), "the input must not be changed"
+    assert torch.equal(homo8_attitude(zero), homo8_attitude(homo8)) and not homo8_translation(zero).any()
+    prior = with_translation(homo8, torch.tensor([0.1, -0.2, 0.3]))  # one prior broadcast to the batch
+    assert torch.equal(homo8_translation(prior), torch.tensor([0.1, -0.2, 0.3]).expand(3, 3))
+    # The geometry that uses them still inverts a pair exactly.
+    torch.testing.assert_close(invert_homo8(invert_homo8(homo8.double())), homo8.double())
+
+
+def test_accessors_refuse_a_vector_of_the_wrong_length():
+    with pytest.raises(ValueError, match=r"homo8 must have shape \(\.\.\., 8\), got \(2, 7\)"):
+        homo8_translation(torch.zeros(2, 7))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Losses
+
+
+def batch_and_output(stages: int = 3, batch: int = 2, hw=(32, 48)) -> tuple[TrainingBatch, CascadeOutput]:
+    generator = torch.Generator().manual_seed(0)
+    img1 = torch.rand(batch, 1, *hw, generator=generator)
+    homo8 = torch.rand(batch, 8, generator=generator) * 0.1
+    out = CascadeOutput(t_cam2=[homo8_translation(homo8) + 0.1 / (k + 1) for k in range(stages)],
+                        tilt=homo8_tilt(homo8) + 0.05)
+    for k in range(stages + 1):
+        out.add_warp(img1 + 0.1 / (k + 1), torch.ones(batch, 1, *hw))
+    return TrainingBatch(img1, img1.clone(), homo8, without_prior(homo8)), out
+
+
+@pytest.mark.parametrize("name", ["supervised", "photometric", "photometric_ssim", "tilt", "supervised_endpoint"])
+def test_every_loss_config_builds_a_loss(name):
+    loss = instantiate(compose("train", [f"loss={name}"]).loss)
+    assert isinstance(loss, Loss)
+    data, out = batch_and_output()
+    net = instantiate(compose("train", ["model=table4_row1" if name == "tilt" else "model=icstn3"]).model)
+    loss.bind(net)
+    result = loss(data, out)
+    assert result.total.ndim == 0 and result.total > 0
+    assert set(result.logs) == {f"loss_block{k + 1}" for k in range(len(net.blocks))}
+
+
+def test_stage_weights_give_the_total():
+    data, out = batch_and_output(stages=3)
+    loss = SupervisedLoss(weights=[0.0, 0.0, 1.0])
+    result = loss(data, out)
+    torch.testing.assert_close(result.total, result.logs["loss_block3"])
+    multistage = SupervisedLoss()(data, out)
+    expected = sum(w * multistage.logs[f"loss_block{k + 1}"] for k, w in enumerate([0.2, 0.3, 0.5]))
+    torch.testing.assert_close(multistage.total, expected)
+
+
+def test_a_loss_that_does_not_fit_the_network_is_refused_with_its_outputs():
+    tilt_net = instantiate(compose("train", ["model=table4_row1"]).model)
+    with pytest.raises(ValueError, match=r"loss=supervised trains the network output 't'.*outputs \['tilt'\]"):
+        SupervisedLoss().bind(tilt_net)
+    icstn = instantiate(compose("train", ["model=icstn3"]).model)
+    with pytest.raises(ValueError, match=r"loss.weights: loss weights \[1.0\] must have one entry per block \(3\)"):
+        PhotometricLoss(weights=[1.0]).bind(icstn)
+    with pytest.raises(ValueError, match="loss.weights='every'"):
+        TiltLoss(weights="every")
+
+
+def test_ssim_l1_is_zero_for_identical_images_and_ignores_invalid_pixels():
+    img = torch.rand(2, 1, 24, 40, generator=torch.Generator().manual_seed(1))
+    valid = torch.ones_like(img)
+    assert float(ssim_l1(img, img, valid)) == pytest.approx(0.0, abs=1e-6)
+    other = img.clone()
+    other[..., :, :20] = torch.rand(2, 1, 24, 20)
+    valid_right = valid.clone()
+    valid_right[..., :, :20] = 0
+    # Only the right half counts (its SSIM windows must not reach into the changed half): zero error.
+    assert float(ssim_l1(img, other, valid_right)) == pytest.approx(0.0, abs=1e-6)
+    assert float(ssim_l1(img, other, valid)) > 0.05
+    with pytest.raises(ValueError, match="loss.window_size=4"):
+        PhotometricSSIMLoss(window_size=4)
+
+
+class EndpointL1(Loss):
+    """A loss defined outside the package, as a user would: one class, named by ``loss._target_``."""
+
+    name = "endpoint_l1"
+    trains = "t"
+
+    def stage_losses(self, batch, out):
+        return [(out.t_cam2[-1] - homo8_translation(batch.homo8_true)).abs().mean() for _ in out.t_cam2]
+
+
+def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):  # noqa: F811
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", f"loss._target_={__name__}.EndpointL1")
+    result = train(cfg)
+    assert result["loss"] == "endpoint_l1" and result["global_step"] == 1
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Optimizers, schedulers, augmentation: from config, checked before any work
+
+
+@pytest.mark.parametrize("overrides", [
+    ["loss=photometric_ssim"],
+    ["optimizer=adamw", "scheduler=cosine"],
+    ["data.augment=camera"],
+    ["~scheduler"],
+])
+def test_extension_settings_train(tmp_path, tiny_data, overrides):  # noqa: F811
+    result = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", *overrides))
+    assert result["global_step"] == 1 and result["metrics"]["train/loss"] > 0
+
+
+def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data):  # noqa: F811
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer=adamw", "optimizer.lr=0.003",
+                   "scheduler=cosine", "trainer.max_epochs=7")
+    from posenet_lab.train import build_module
+
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    configured = module.configure_optimizers()
+    assert isinstance(configured["optimizer"], torch.optim.AdamW)
+    assert configured["optimizer"].param_groups[0]["lr"] == 0.003
+    scheduler = configured["lr_scheduler"]["scheduler"]
+    assert isinstance(scheduler, torch.optim.lr_scheduler.CosineAnnealingLR) and scheduler.T_max == 7
+    default = build_module(make_cfg(tmp_path, tiny_data), instantiate(cfg.model), tmp_path).configure_optimizers()
+    assert isinstance(default["optimizer"], torch.optim.Adam)  # the paper's Adam + halving stays the default
+    assert default["lr_scheduler"]["scheduler"].milestones == {5: 1, 10: 1, 15: 1, 20: 1}
+
+
+@pytest.mark.parametrize("override,message", [
+    ("+optimizer.momentum=0.9", "optimizer: .*momentum"),
+    ("+scheduler.step_size=3", "scheduler: .*step_size"),
+    ("scheduler.interval=batch", "scheduler.interval='batch' must be epoch or step"),
+    ("loss.weights=every", "loss.weights='every'"),
+    ("data.augment=fog", "data.augment='fog' is unknown; expected one of \\['camera'\\]"),
+])
+def test_bad_extension_settings_fail_before_any_work(tmp_path, override, message):
+    cfg = make_cfg(tmp_path, tmp_path / "never_generated", *short(), override)
+    with pytest.raises((ConfigError, ValueError), match=message):
+        train(cfg)
+    assert not (tmp_path / "never_generated").exists()
+
+
+def test_camera_augmentation_changes_intensities_only_and_shares_the_pair_draw():
+    assert "camera" in AUGMENTATIONS.available()
+    torch.manual_seed(0)
+    augment = build_augmentation("camera", {"p": 1.0, "noise_std": 0.0})
+    img = torch.rand(8, 1, 40, 60) * 0.6 + 0.2
+    out1, out2 = augment(img, img.clone())
+    assert out1.shape == img.shape and 0 <= float(out1.min()) and float(out1.max()) <= 1
+    assert float((out1 - img).abs().mean()) > 1e-3  # it did something
+    torch.testing.assert_close(out1, out2)  # the same draw for both images of a pair (no noise here)
+    noisy1, noisy2 = build_augmentation("camera", {"p": 1.0, "noise_std": 0.02})(img, img.clone())
+    assert float((noisy1 - noisy2).abs().mean()) > 1e-3  # sensor noise is independent per image
+    assert build_augmentation(None) is None
+    with pytest.raises(ValueError, match="data.augment_settings for data.augment='camera'.*gama"):
+        build_augmentation("camera", {"gama": [1, 2]})
+
+
+def test_augmentation_runs_on_training_batches_only(tmp_path, tiny_data):  # noqa: F811
+    cfg = make_cfg(tmp_path, tiny_data, "data.augment=camera", "+data.augment_settings={p: 1.0}")
+    datamodule = instantiate(cfg.data)
+    batch = {"img1": torch.full((2, 1, 8, 8), 0.5), "img2": torch.full((2, 1, 8, 8), 0.5)}
+
+    class Trainer:
+        training = False
+
+    datamodule.trainer = Trainer()
+    assert datamodule.on_after_batch_transfer(batch, 0) is batch  # validation and test: untouched
+    Trainer.training = True
+    augmented = datamodule.on_after_batch_transfer(batch, 0)
+    assert not torch.equal(augmented["img1"], batch["img1"])
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Validation metrics follow the network's declared outputs
+
+
+def test_validation_metrics_follow_the_declared_outputs():
+    tilt_net = instantiate(compose("train", ["model=table4_row1"]).model)
+    icstn = instantiate(compose("train", ["model=icstn3"]).model)
+    assert set(OUTPUT_METRICS.available()) >= {"t", "tilt"}
+    assert {k: type(v) for k, v in metrics_for(tilt_net).items()} == {"tilt": TiltMetrics}
+    assert {k: type(v) for k, v in metrics_for(icstn).items()} == {"t": TranslationMetrics}
+
+    class WithExtraOutput(torch.nn.Module):
+        output_names = ("t", "something_new")
+
+    assert set(metrics_for(WithExtraOutput())) == {"t"}  # an output without metrics is simply not measured
+
+
+def test_tilt_network_cascade_returns_the_tilt_and_its_warp():
+    net = instantiate(compose("train", ["model=table4_row1"]).model).eval()
+    from posenet_lab.models.export import example_inputs
+
+    img1, img2, pose = example_inputs(net, batch=2)
+    with torch.no_grad():
+        out = net.cascade(img1, img2, pose, return_warps=True)
+        assert out.tilt.shape == (2, 2) and len(out.img2_warped) == 1
+        torch.testing.assert_close(out.final("tilt"), net(img1, img2, pose))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Runs
+
+
+def test_train_writes_the_run_config_and_run_reads_it(tmp_path, tiny_data):  # noqa: F811
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", *short("export=false", "test=false"))
+    result = train(cfg)
+    run = Run(result["run_dir"])
+    assert (run.path / "config.yaml").exists() and is_run(run.path)
+    assert run.config.model.name == "table1_row8" and "hydra" not in run.config
+    assert run.checkpoint("best").exists() and run.checkpoint("last").name == "last.ckpt"
+    net, _ = run.network()
+    assert len(net.blocks) == 4
+    assert run.metrics()["global_step"] == 2 and find_runs([run.path]) == [run.path]
+    assert loss_name(run.config.loss) == "photometric"
+
+
+def test_runs_of_older_versions_are_read_from_their_hydra_config(tmp_path):
+    old = tmp_path / "old_run"
+    (old / ".hydra").mkdir(parents=True)
+    legacy = compose("train", ["model=table1_row8"])
+    legacy_dict = OmegaConf.to_container(legacy, resolve=False)
+    legacy_dict["loss"] = {"name": "supervised", "weights": "multistage", "alpha": 0.5, "epsilon": 1e-9}
+    OmegaConf.save(OmegaConf.create(legacy_dict), old / ".hydra" / "config.yaml")
+    assert is_run(old) and run_config(old).model.name == "table1_row8"
+    assert loss_name(run_config(old).loss) == "supervised"
+    with pytest.raises(RunError, match="not a training run folder"):
+        run_config(tmp_path)
+
+
+def test_final_metrics_are_logged_with_the_hyper_parameters(tmp_path, tiny_data):  # noqa: F811
+    from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "logger=default", "optimizer.lr=0.0007",
+                   *short("export=false"))
+    train(cfg)
+    events = sorted(Path(tmp_path / "run" / "tensorboard").rglob("events.out.tfevents.*"))
+    assert events
+    tags, plugin_data = set(), b""
+    for path in events:
+        for event in EventFileLoader(str(path)).Load():
+            for value in event.summary.value:
+                tags.add(value.tag)
+                if value.tag == "_hparams_/session_start_info":
+                    plugin_data += value.metadata.plugin_data.content
+    assert {"_hparams_/experiment", "_hparams_/session_start_info", "val/epe", "test/epe"} <= tags
+    assert b"optimizer.lr" in plugin_data and b"model" in plugin_data
+
+
+def test_run_hparams_are_flat_scalars():
+    config = OmegaConf.to_container(compose("train", ["experiment=quickstart"]), resolve=False)
+    flat = run_hparams(config)
+    assert flat["model"] == "table2_row6" and flat["optimizer.lr"] == 1e-3
+    assert flat["loss._target_"] == "posenet_lab.losses.SupervisedLoss"
+    assert flat["scheduler.milestones"] == "[8, 11]"
+    assert all(isinstance(v, bool | int | float | str) for v in flat.values())
+
+
+def test_module_names_no_model_type_or_loss():
+    import inspect
+
+    import posenet_lab.training.module as module
+
+    source = inspect.getsource(module)
+    for word in ("TiltNet", "PoseNet(", "isinstance", '"photometric"', '"supervised"', '"tilt"', "[:, 5:]"):
+        assert word not in source, word
+    data = PoseNetModule.training_batch({"img1": torch.zeros(1), "img2": torch.zeros(1), "homo8": torch.ones(1, 8)})
+    assert not homo8_translation(data.pose_input).any() and homo8_attitude(data.pose_input).all()
