@@ -1,45 +1,58 @@
-"""The network family: every model config builds, matches the paper, trains, and rejects bad input."""
+"""The network family: every model config builds and trains (exports: test_model_export.py), the paper's
+configs match its tables, block kinds and heads come from their registries, bad configs and inputs are named."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
+import re
+from pathlib import Path
 
 import pytest
 import torch
 from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
-from posenet_lab.models import ModelConfigError, PoseNet, TiltNet
+from posenet_lab.models import ModelConfigError, PoseNet, TiltNet, bodies
 from posenet_lab.models.describe import count_parameters
 from posenet_lab.models.export import example_inputs
-from posenet_lab.models.paper import ALIASES, PAPER_ROWS, format_millions
+from posenet_lab.models.bodies import BODIES, Body, ConvStack, DenseStack, ResidualStack
+from posenet_lab.models.heads import HEADS
+from posenet_lab.models.paper import ALIASES, PAPER_ROWS, format_millions, paper_row
+from posenet_lab.models.receptive_field import conv_output_size
 from posenet_lab.summary import main as summary_main
 from posenet_lab.summary import model_names
 
 MODELS = model_names()
+PAPER_MODELS = [name for name in MODELS if paper_row(name) is not None]
 
 
 def build(name: str, *overrides: str):
     return instantiate(compose("train", [f"model={name}", *overrides]).model)
 
 
-def test_every_paper_row_has_a_config():
-    expected = {f"table1_row{i}" for i in range(1, 9)} | {f"table2_row{i}" for i in range(1, 7)}
-    expected |= {"table4_row1", "table4_row2"} | set(ALIASES)
-    assert expected <= set(MODELS)
+def block_kinds(name: str) -> set[str]:
+    """The block kinds a model config uses."""
+    model = compose("train", [f"model={name}"]).model
+    blocks = model.blocks if "blocks" in model else [model.block]
+    return {block.get("kind", "conv") for block in blocks}
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Every config (paper or not)
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_config_builds_runs_and_matches_the_paper(name):
+def test_config_builds_trains_and_gives_every_block_output(name):
     torch.manual_seed(0)
     model = build(name).train()
     img1, img2, pose = example_inputs(model, batch=2)
-    paper = PAPER_ROWS[ALIASES.get(name, name)]
-    if paper["params"] is not None:
-        assert format_millions(count_parameters(model)) == paper["params"]
-    assert model.receptive_fields() == paper["receptive_fields"]
-    assert model.block_convs() == paper["convs"]
+    feature_shapes = []
+    hooks = [
+        block.body.register_forward_hook(lambda module, args, out: feature_shapes.append(tuple(out.shape[1:])))
+        for block in model.blocks
+    ]
     if isinstance(model, PoseNet):
         out = model.cascade(img1, img2, pose)
         assert len(out.t_cam2) == len(model.blocks)
@@ -51,10 +64,97 @@ def test_config_builds_runs_and_matches_the_paper(name):
     else:
         prediction = model(img1, img2, pose)
         assert prediction.shape == (2, 2)
+    for hook in hooks:
+        hook.remove()
+    # The feature-map sizes derived from the bodies' paths (which size the heads) are the real ones.
+    assert feature_shapes[: len(model.blocks)] == list(model.block_output_shapes())
     prediction.square().sum().backward()
     grads = [p.grad for p in model.parameters()]
     assert all(g is not None and torch.isfinite(g).all() for g in grads)
     assert any(g.abs().sum() > 0 for g in grads)
+
+
+def _receptive_interval(path, size: int, centre: int) -> tuple[int, int]:
+    """First and last input pixel (of ``size``) that output pixel ``centre`` sees through ``path``."""
+    sizes = [size]
+    for kernel, stride in path:
+        sizes.append(conv_output_size(sizes[-1], kernel, stride))
+    lo = hi = centre
+    for (kernel, stride), in_size in zip(reversed(path), reversed(sizes[:-1])):
+        pad = (kernel - 1) // 2
+        lo, hi = max(lo * stride - pad, 0), min(hi * stride - pad + kernel - 1, in_size - 1)
+    return lo, hi
+
+
+def _leaky_copy(body: torch.nn.Module) -> torch.nn.Module:
+    """A float64 copy of ``body`` with ReLUs made leaky, so that no gradient is cut off by a dead unit."""
+    body = copy.deepcopy(body).double()
+    for module in list(body.modules()):
+        for child_name, child in module.named_children():
+            if isinstance(child, torch.nn.ReLU):
+                setattr(module, child_name, torch.nn.LeakyReLU(0.1))
+    return body
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_receptive_fields_are_computed_from_the_layers(name):
+    """Each body's ``path`` is what its modules do: the input pixels that move the centre output pixel."""
+    torch.manual_seed(0)
+    model = build(name).eval()
+    fields = model.receptive_fields()
+    assert len(fields) == len(model.blocks) == len(model.block_convs())
+    assert all(rf >= 1 and scale >= 1 for rf, scale in fields)
+    assert all(convs == len(block.path) >= 1 for convs, block in zip(model.block_convs(), model.blocks))
+    inputs = []
+    hooks = [
+        block.body.register_forward_pre_hook(lambda module, args: inputs.append(args[0].shape))
+        for block in model.blocks
+    ]
+    with torch.no_grad():
+        model(*example_inputs(model, batch=1))
+    for hook in hooks:
+        hook.remove()
+    checked = set()
+    for block, shape in zip(model.blocks, inputs):
+        layout = (type(block.body).__name__, tuple(block.body.path), tuple(shape))
+        if layout in checked:  # repeated blocks: the same layers, other weights
+            continue
+        checked.add(layout)
+        x = torch.rand(shape, dtype=torch.float64, requires_grad=True)
+        y = _leaky_copy(block.body)(x)
+        centre = (y.shape[2] // 2, y.shape[3] // 2)
+        y[0, :, centre[0], centre[1]].sum().backward()
+        rows = torch.nonzero(x.grad.abs().sum(dim=(0, 1, 3))).flatten()
+        cols = torch.nonzero(x.grad.abs().sum(dim=(0, 1, 2))).flatten()
+        seen = ((int(rows[0]), int(rows[-1])), (int(cols[0]), int(cols[-1])))
+        expected = tuple(_receptive_interval(block.body.path, shape[2 + i], centre[i]) for i in range(2))
+        assert seen == expected, f"{name}: {type(block.body).__name__}.path disagrees with its layers"
+
+
+# ------------------------------------------------------------------------------------------------------------
+# The paper's configs
+
+
+def test_every_paper_row_has_a_config():
+    assert set(PAPER_ROWS) <= set(MODELS)
+    assert set(ALIASES) <= set(MODELS) and set(ALIASES.values()) <= set(PAPER_ROWS)
+    expected = {f"table1_row{i}" for i in range(1, 9)} | {f"table2_row{i}" for i in range(1, 7)}
+    assert expected | {"table4_row1", "table4_row2"} <= set(PAPER_MODELS)
+
+
+def test_configs_outside_the_paper_have_no_paper_figures():
+    assert "icstn3_separable" in MODELS and paper_row("icstn3_separable") is None
+    assert set(PAPER_MODELS) < set(MODELS)
+
+
+@pytest.mark.parametrize("name", PAPER_MODELS)
+def test_config_matches_the_paper(name):
+    model = build(name)
+    paper = paper_row(name)
+    if paper["params"] is not None:
+        assert format_millions(count_parameters(model)) == paper["params"]
+    assert model.receptive_fields() == paper["receptive_fields"]
+    assert model.block_convs() == paper["convs"]
 
 
 @pytest.mark.parametrize("alias,row", sorted(ALIASES.items()))
@@ -182,7 +282,6 @@ def test_mismatched_batches_are_rejected():
         ("pyramid4", ["model.share=fc"], r"model.share=fc: block 3's fully connected layer"),
         ("icstn3", ["model.share=everything"], r"model.share='everything' is unknown"),
         ("icstn3", ["model.downsample=nearest"], r"model.downsample='nearest' is unknown"),
-        ("icstn3", ["model.blocks.0.kind=transformer"], r"model.blocks\[0\].kind='transformer' is unknown"),
         ("icstn3", ["model.blocks.0.kernels=[7,5]"], r"channels, kernels, strides must be non-empty lists"),
         ("icstn3", ["model.blocks.0.kernels=[7,4,3,3,3]"], r"kernel sizes must be odd"),
         ("icstn3", ["+model.blocks.0.widths=[1]"], r"unknown settings \['widths'\]"),
@@ -193,6 +292,73 @@ def test_mismatched_batches_are_rejected():
 )
 def test_impossible_configs_name_the_setting(name, overrides, match):
     # Hydra wraps the ModelConfigError of the constructor; its message reaches the user unchanged.
+    with pytest.raises(Exception, match=match):
+        build(name, *overrides)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Block kinds and heads: registries
+
+
+def test_block_kinds_are_the_registered_bodies():
+    assert {"conv", "dense", "residual", "separable"} <= set(BODIES.available())
+    assert all(issubclass(BODIES.get(kind), Body) for kind in BODIES.available())
+    assert set(HEADS.available()) == {"fc", "mean"}
+
+
+def test_every_body_module_is_discovered():
+    """A kind is one file in posenet_lab/models/bodies/: imported by the package, no list to edit."""
+    files = {path.stem for path in Path(bodies.__file__).parent.glob("*.py")}
+    registered = {BODIES.get(kind).__module__.rsplit(".", 1)[1] for kind in BODIES.names()}
+    assert files - {"__init__", "base", "parts"} == registered
+
+
+def test_every_block_kind_has_a_config():
+    used = set().union(*(block_kinds(name) for name in MODELS))
+    assert set(BODIES.available()) <= used
+
+
+def test_bodies_declare_their_settings_and_default_activation():
+    assert list(ConvStack.settings()) == ["channels", "kernels", "strides", "activation"]
+    assert ConvStack.required_settings() == ["channels", "kernels", "strides"]
+    assert ResidualStack.required_settings() == ["stem_channels", "stem_strides", "widths", "units", "out_channels"]
+    assert ConvStack.default_activation() == "relu"
+    assert DenseStack.default_activation() == ResidualStack.default_activation() == "leaky_relu"
+    assert isinstance(build("icstn3").blocks[0].body.layers[1], torch.nn.ReLU)
+    assert isinstance(build("table1_row2").blocks[0].body.act, torch.nn.LeakyReLU)
+    assert isinstance(build("icstn3", "+model.blocks.0.activation=leaky_relu").blocks[0].body.layers[1],
+                      torch.nn.LeakyReLU)
+
+
+def test_unknown_kind_names_the_setting_and_lists_the_kinds():
+    with pytest.raises(Exception, match=re.escape(
+        f"model.blocks[0].kind='transformer' is unknown; expected one of {BODIES.available()}"
+    )):
+        build("icstn3", "model.blocks.0.kind=transformer")
+
+
+def test_unknown_head_names_the_setting_and_lists_the_heads():
+    with pytest.raises(Exception, match=re.escape(
+        f"model.blocks[0].head='attention' is unknown; expected one of {HEADS.available()}"
+    )):
+        build("icstn3", "+model.blocks.0.head=attention")
+
+
+@pytest.mark.parametrize(
+    "name,overrides,match",
+    [
+        ("icstn3", ["+model.blocks.0.kernel=[3]"],
+         r"model.blocks\[0\]: unknown settings \['kernel'\] for kind 'conv' \(did you mean 'kernels' instead of "
+         r"'kernel'\?\); allowed \['channels', 'kernels', 'strides', 'activation'\]"),
+        ("icstn3_separable", ["+model.blocks.0.stage_convs=2"],
+         r"model.blocks\[0\]: unknown settings \['stage_convs'\] for kind 'separable'; allowed \['channels'"),
+        ("icstn3", ["~model.blocks.0.strides"], r"model.blocks\[0\]: missing settings \['strides'\] for kind 'conv'"),
+        ("table1_row3", ["~model.blocks.0.units"],
+         r"model.blocks\[0\]: missing settings \['units'\] for kind 'residual'"),
+        ("icstn3_separable", ["model.blocks.0.kernels=[7,4,3,3,3]"], r"model.blocks\[0\]: kernel sizes must be odd"),
+    ],
+)
+def test_unknown_or_missing_settings_are_named(name, overrides, match):
     with pytest.raises(Exception, match=match):
         build(name, *overrides)
 
@@ -223,8 +389,11 @@ def test_summary_of_all_configs_is_a_markdown_table(capsys):
     assert summary_main(["model=all"]) == 0
     table = capsys.readouterr().out
     rows = [line for line in table.splitlines() if line.startswith("| ") and "config" not in line]
-    assert len(rows) == len(MODELS)
-    assert all(line.rstrip().endswith("| yes |") for line in rows)
+    assert [row.split(" | ")[0].lstrip("| ") for row in rows] == MODELS
+    for name, row in zip(MODELS, rows):
+        assert row.rstrip().endswith("| yes |" if paper_row(name) else "| – |"), row
+    separable = rows[MODELS.index("icstn3_separable")].split(" | ")
+    assert separable[2] == separable[4] == separable[6] == "–"  # no paper figures beside it
 
 
 def test_summary_rejects_an_unknown_model():

@@ -2,10 +2,12 @@
 
 Block config keys (``conf/model/*.yaml``, one entry of ``blocks``):
 
-- ``kind``: ``conv`` (``channels``, ``kernels``, ``strides``), ``dense`` (``stem_channels``, ``stem_strides``,
-  ``stage_channels``, ``stage_convs``) or ``residual`` (``stem_channels``, ``stem_strides``, ``widths``,
-  ``units``, ``out_channels``); optional ``activation`` and ``stem_kernels``.
-- ``head``: ``fc`` (flatten + fully connected, default) or ``mean`` (1x1 convolution, spatial mean).
+- ``kind``: a registered block kind (:data:`~posenet_lab.models.bodies.BODIES`, one module per kind in
+  :mod:`posenet_lab.models.bodies`, e.g. ``conv``, ``dense``, ``residual``, ``separable``); default ``conv``.
+  The kind's body declares its settings (its constructor's parameters, e.g. ``channels``, ``kernels``,
+  ``strides`` for ``conv``) and its default ``activation``.
+- ``head``: a registered head (:data:`~posenet_lab.models.heads.HEADS`): ``fc`` (flatten + fully connected,
+  default) or ``mean`` (1x1 convolution, spatial mean).
 
 The cascade reads ``repeat``, ``scale`` and ``level`` itself (see :class:`posenet_lab.models.PoseNet`).
 """
@@ -17,20 +19,14 @@ from typing import Any
 
 from torch import Tensor, nn
 
-from .bodies import ConvStack, DenseStack, ResidualStack
+from posenet_lab.registry import UnknownEntryError
+
+from .bodies import BODIES
 from .errors import ModelConfigError
 from .heads import HEADS
 from .receptive_field import Path, path_output_hw
 
 CASCADE_KEYS = ("repeat", "scale", "level")
-BODY_KEYS = {
-    "conv": ("channels", "kernels", "strides"),
-    "dense": ("stem_channels", "stem_strides", "stage_channels", "stage_convs", "stage_stride", "stem_kernels"),
-    "residual": (
-        "stem_channels", "stem_strides", "widths", "units", "out_channels", "transition_stride", "stem_kernels",
-    ),
-}
-DEFAULT_ACTIVATION = {"conv": "relu", "dense": "leaky_relu", "residual": "leaky_relu"}
 
 
 class PoseBlock(nn.Module):
@@ -59,31 +55,18 @@ def build_block(
     """Build one block from its config for an input of ``in_channels x in_hw``; ``where`` names it in errors."""
     spec = dict(spec)
     kind = spec.pop("kind", "conv")
-    if kind not in BODY_KEYS:
-        raise ModelConfigError(f"{where}.kind={kind!r} is unknown; expected one of {sorted(BODY_KEYS)}")
     head_name = spec.pop("head", "fc")
-    if head_name not in HEADS:
-        raise ModelConfigError(f"{where}.head={head_name!r} is unknown; expected one of {sorted(HEADS)}")
-    act = spec.pop("activation", DEFAULT_ACTIVATION[kind])
+    try:
+        body_class = BODIES.get(kind, where=f"{where}.kind")
+        head_class = HEADS.get(head_name, where=f"{where}.head")
+    except UnknownEntryError as error:
+        raise ModelConfigError(str(error)) from None
     for key in CASCADE_KEYS:
         spec.pop(key, None)
-    unknown = sorted(set(spec) - set(BODY_KEYS[kind]))
-    if unknown:
-        raise ModelConfigError(f"{where}: unknown settings {unknown} for kind {kind!r}; allowed {BODY_KEYS[kind]}")
     try:
-        if kind == "conv":
-            missing = [k for k in BODY_KEYS["conv"] if k not in spec]
-            if missing:
-                raise ModelConfigError(f"missing settings {missing}")
-            body = ConvStack(in_channels, spec["channels"], spec["kernels"], spec["strides"], act)
-        elif kind == "dense":
-            body = DenseStack(in_channels, activation_name=act, **spec)
-        else:
-            body = ResidualStack(in_channels, activation_name=act, **spec)
-    except ModelConfigError as error:
-        raise ModelConfigError(f"{where}: {error}") from None
-    except TypeError as error:
+        body = body_class.from_spec(in_channels, spec, kind)
+    except (ModelConfigError, TypeError) as error:
         raise ModelConfigError(f"{where}: {error}") from None
     height, width = path_output_hw(body.path, *in_hw)
-    head = HEADS[head_name](body.out_channels, (height, width), out_features)
+    head = head_class(body.out_channels, (height, width), out_features)
     return PoseBlock(body, head, (body.out_channels, height, width))

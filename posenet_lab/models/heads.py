@@ -1,12 +1,21 @@
-"""Regression heads: the block's last layer, mapping its feature map to the predicted vector."""
+"""Regression heads (``model.blocks[k].head``): the block's last layer, mapping its feature map to the prediction.
+
+A head is built as ``Head(in_channels, in_hw, out_features)`` and exposes ``path`` and ``num_convs`` as bodies
+do; each registers itself in :data:`HEADS`.
+"""
 
 from __future__ import annotations
 
 from torch import Tensor, nn
 
+from posenet_lab.registry import Registry
+
 from .receptive_field import Path
 
+HEADS: Registry[type[nn.Module]] = Registry("block head", setting="model.blocks[k].head")
 
+
+@HEADS.register("fc")
 class FCHead(nn.Module):
     """Flatten ``(B, C, h, w)`` and regress ``(B, out)`` with one fully connected layer (the paper's blocks)."""
 
@@ -20,6 +29,7 @@ class FCHead(nn.Module):
         return self.fc(x.flatten(1))
 
 
+@HEADS.register("mean")
 class MeanHead(nn.Module):
     """SfMLearner's pose head: a 1x1 convolution to ``out`` channels averaged over the feature map.
 
@@ -34,6 +44,3 @@ class MeanHead(nn.Module):
 
     def forward(self, x: Tensor) -> Tensor:
         return self.conv(x).mean(dim=(2, 3))
-
-
-HEADS = {"fc": FCHead, "mean": MeanHead}
