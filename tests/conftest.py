@@ -6,6 +6,9 @@ from pathlib import Path
 import pytest
 
 from posenet_lab.configs import compose as compose_config
+from posenet_lab.data import ensure_generated
+
+from .helpers import SIZES
 
 REPO = Path(__file__).resolve().parents[1]
 FIXTURES = Path(os.environ.get("POSENET_FIXTURES", REPO.parent / "shared" / "fixtures" / "posenet_planar"))
@@ -28,3 +31,12 @@ def generate_cfg(tmp_path):
         return compose_config("generate", base + list(overrides))
 
     return make
+
+
+@pytest.fixture(scope="session")
+def tiny_data(tmp_path_factory) -> Path:
+    """A small native data set of the quick preset (24 / 8 / 8 pairs), generated once per session."""
+    root = tmp_path_factory.mktemp("data")
+    for split, size in SIZES.items():
+        ensure_generated("quick", root / split, split, seed=0, workers=1, num_pairs=size)
+    return root

@@ -31,7 +31,7 @@ from posenet_lab.training import PoseNetModule
 from posenet_lab.training.loggers import run_hparams
 from posenet_lab.training.validation import OUTPUT_METRICS, TiltMetrics, TranslationMetrics, metrics_for
 
-from .test_train import make_cfg, short, tiny_data  # noqa: F401 - the session fixture
+from .helpers import make_cfg, short
 
 # ---------------------------------------------------------------------------------------------------------------
 # homo8 accessors
@@ -137,7 +137,7 @@ class EndpointL1(Loss):
         return [(out.t_cam2[-1] - homo8_translation(batch.homo8_true)).abs().mean() for _ in out.t_cam2]
 
 
-def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):  # noqa: F811
+def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", f"loss._target_={__name__}.EndpointL1")
     result = train(cfg)
     assert result["loss"] == "endpoint_l1" and result["global_step"] == 1
@@ -153,12 +153,12 @@ def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):  # noq
     ["data.augment=camera"],
     ["~scheduler"],
 ])
-def test_extension_settings_train(tmp_path, tiny_data, overrides):  # noqa: F811
+def test_extension_settings_train(tmp_path, tiny_data, overrides):
     result = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", *overrides))
     assert result["global_step"] == 1 and result["metrics"]["train/loss"] > 0
 
 
-def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data):  # noqa: F811
+def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer=adamw", "optimizer.lr=0.003",
                    "scheduler=cosine", "trainer.max_epochs=7")
     from posenet_lab.train import build_module
@@ -204,7 +204,7 @@ def test_camera_augmentation_changes_intensities_only_and_shares_the_pair_draw()
         build_augmentation("camera", {"gama": [1, 2]})
 
 
-def test_augmentation_runs_on_training_batches_only(tmp_path, tiny_data):  # noqa: F811
+def test_augmentation_runs_on_training_batches_only(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "data.augment=camera", "+data.augment_settings={p: 1.0}")
     datamodule = instantiate(cfg.data)
     batch = {"img1": torch.full((2, 1, 8, 8), 0.5), "img2": torch.full((2, 1, 8, 8), 0.5)}
@@ -251,7 +251,7 @@ def test_tilt_network_cascade_returns_the_tilt_and_its_warp():
 # Runs
 
 
-def test_train_writes_the_run_config_and_run_reads_it(tmp_path, tiny_data):  # noqa: F811
+def test_train_writes_the_run_config_and_run_reads_it(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", *short("export=false", "test=false"))
     result = train(cfg)
     run = Run(result["run_dir"])
@@ -277,7 +277,7 @@ def test_runs_of_older_versions_are_read_from_their_hydra_config(tmp_path):
         run_config(tmp_path)
 
 
-def test_final_metrics_are_logged_with_the_hyper_parameters(tmp_path, tiny_data):  # noqa: F811
+def test_final_metrics_are_logged_with_the_hyper_parameters(tmp_path, tiny_data):
     from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
 
     cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "logger=default", "optimizer.lr=0.0007",

@@ -217,7 +217,7 @@ def test_blur_sweep_velocity_norm_and_exposures(generate_cfg):
 
 
 def run_module(*args, cwd=REPO):
-    result = subprocess.run([sys.executable, "-m", *args], cwd=cwd, capture_output=True, text=True, timeout=300)
+    result = subprocess.run([sys.executable, "-m", *args], cwd=cwd, capture_output=True, text=True, timeout=1800)
     assert result.returncode == 0, result.stderr[-3000:]
     return result
 
@@ -277,7 +277,7 @@ def test_really_killed_process_resumes_with_every_sample_once(generate_cfg, tmp_
     command = ["data_gen.generate", "data_gen=quick", "num_pairs=40", "chunk_size=4", "workers=1", "progress=false",
                f"out={out}", f"hydra.run.dir={tmp_path / 'hydra'}"]
     killed = subprocess.run([sys.executable, "-m", *command, "kill_after_chunks=2"], cwd=REPO, capture_output=True,
-                            text=True, timeout=300)
+                            text=True, timeout=1800)
     assert killed.returncode == -signal.SIGKILL, (killed.returncode, killed.stderr[-3000:])
     group = zarr.open_group(str(out), mode="r")
     assert int(group["done"][:].sum()) == 8 and "summary" not in group.attrs

@@ -14,6 +14,7 @@ import torch
 from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
+from posenet_lab.geometry import with_translation
 from posenet_lab.models import ModelConfigError, PoseNet, TiltNet, bodies
 from posenet_lab.models.describe import count_parameters
 from posenet_lab.models.export import example_inputs
@@ -213,8 +214,7 @@ def test_the_prior_pose_is_refined_not_replaced():
     torch.manual_seed(0)
     model = build("icstn3").eval()
     img1, img2, pose = example_inputs(model)
-    prior = pose.clone()
-    prior[:, 5:] = torch.tensor([0.05, -0.02, 0.01])
+    prior = with_translation(pose, torch.tensor([0.05, -0.02, 0.01]))
     with torch.no_grad():
         zero_prior = model.cascade(img1, img2, pose)
         with_prior = model.cascade(img1, img2, prior)

@@ -11,11 +11,8 @@ from pathlib import Path
 
 import pytest
 import torch
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import open_dict
 
 from posenet_lab.configs import compose
-from posenet_lab.data import ensure_generated
 from posenet_lab.models.export import example_inputs, onnx_session, run_onnx
 from posenet_lab.models.paper import ALIASES
 from posenet_lab.summary import model_names
@@ -23,45 +20,11 @@ from posenet_lab.train import ConfigError, train
 from posenet_lab.training import NonFiniteLossError
 from posenet_lab.runs import RunError, load_network
 
+from .helpers import SIZES, make_cfg, short
+
 REPO = Path(__file__).resolve().parents[1]
-SIZES = {"train": 24, "val": 8, "test": 8}
-
-
-@pytest.fixture(scope="session")
-def tiny_data(tmp_path_factory) -> Path:
-    """A small native data set of the quick preset (24 / 8 / 8 pairs), generated once per session."""
-    root = tmp_path_factory.mktemp("data")
-    for split, size in SIZES.items():
-        ensure_generated("quick", root / split, split, seed=0, workers=1, num_pairs=size)
-    return root
-
-
-def make_cfg(tmp_path: Path, data_root: Path, *overrides: str):
-    base = [
-        f"data.root={data_root}",
-        f"+data.num_pairs={{train: {SIZES['train']}, val: {SIZES['val']}, test: {SIZES['test']}}}",
-        "data.batch_size=2",
-        "data.num_workers=0",
-        f"paths.log_dir={tmp_path / 'logs'}",
-        "callbacks=no_progress",
-        "logger=csv",
-        "trainer.enable_progress_bar=false",
-        "trainer.accelerator=cpu",
-    ]
-    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
-    base = [b for b in base if b.split("=", 1)[0].lstrip("+") not in keys]  # an override replaces the default
-    cfg = compose("train", base + list(overrides), return_hydra_config=True)
-    with open_dict(cfg):
-        cfg.paths.output_dir = str(tmp_path / "run")
-        cfg.hydra.runtime.output_dir = str(tmp_path / "run")
-        cfg.hydra.job.num = 0
-    HydraConfig().set_config(cfg)
-    return cfg
-
-
-def short(*overrides: str) -> list[str]:
-    return ["trainer.max_epochs=1", "trainer.limit_train_batches=2", "trainer.limit_val_batches=1",
-            "trainer.limit_test_batches=1", *overrides]
+# Only a guard against a hung child process: generous, since a loaded 2-core machine may be many times slower.
+SUBPROCESS_TIMEOUT_S = 1800
 
 
 def test_train_config_composes_with_every_group():
@@ -112,7 +75,7 @@ def test_export_cli_uses_the_run_config(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table2_row6", "loss=photometric", *short("export=false", "test=false"))
     run = Path(train(cfg)["run_dir"])
     out = subprocess.run([sys.executable, "-m", "posenet_lab.export", f"run={run}", f"out={tmp_path / 'exp'}"],
-                         capture_output=True, text=True, cwd=REPO, timeout=300, check=False)
+                         capture_output=True, text=True, cwd=REPO, timeout=SUBPROCESS_TIMEOUT_S, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
     io = json.loads((tmp_path / "exp" / "io.json").read_text())
     assert io["model"] == "table2_row6" and io["image_size"] == [224, 320]
@@ -185,7 +148,7 @@ def test_quickstart_loss_decreases(tmp_path, tiny_data):
     assert (tmp_path / "run" / "figures" / "epoch_0000.png").exists()
 
 
-def run_train(*args: str, env=None, timeout=600):
+def run_train(*args: str, env=None, timeout=SUBPROCESS_TIMEOUT_S):
     return subprocess.run([sys.executable, "-m", "posenet_lab.train", *args], capture_output=True, text=True,
                           cwd=REPO, timeout=timeout, env=env, check=False)
 
@@ -255,7 +218,7 @@ def test_ddp_inside_a_multirun_does_not_relaunch_the_sweep(tmp_path, tiny_data):
 
 def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
     sweep = run_sweep(tmp_path, tiny_data, "model=table1_row8", "loss=photometric,supervised",
-                      "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10")
+                      "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=60")
     for job in ("0", "1"):
         assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
 

@@ -13,6 +13,8 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from posenet_lab.geometry import make_homo8
+
 INPUT_NAMES = ("img1", "img2", "pose")
 ONNX_OPSET = 18
 
@@ -23,9 +25,8 @@ def example_inputs(model: nn.Module, batch: int = 2, seed: int = 0) -> tuple[Ten
     height, width = model.image_hw
     img1 = torch.rand(batch, 1, height, width, generator=generator)
     img2 = torch.rand(batch, 1, height, width, generator=generator)
-    pose = torch.zeros(batch, 8)
-    pose[:, :5] = (torch.rand(batch, 5, generator=generator) - 0.5) * 0.3
-    return img1, img2, pose
+    attitude = (torch.rand(batch, 5, generator=generator) - 0.5) * 0.3
+    return img1, img2, make_homo8(attitude[:, :2], attitude[:, 2:])
 
 
 def _dynamic_batch() -> dict:

@@ -1,0 +1,40 @@
+"""Helpers shared by the training tests: composed configs in tmp_path (the lightning-hydra-template's way)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import open_dict
+
+from posenet_lab.configs import compose
+
+SIZES = {"train": 24, "val": 8, "test": 8}  # the tiny_data fixture's split sizes (conftest.py)
+
+
+def make_cfg(tmp_path: Path, data_root: Path, *overrides: str):
+    base = [
+        f"data.root={data_root}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: {SIZES['val']}, test: {SIZES['test']}}}",
+        "data.batch_size=2",
+        "data.num_workers=0",
+        f"paths.log_dir={tmp_path / 'logs'}",
+        "callbacks=no_progress",
+        "logger=csv",
+        "trainer.enable_progress_bar=false",
+        "trainer.accelerator=cpu",
+    ]
+    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    base = [b for b in base if b.split("=", 1)[0].lstrip("+") not in keys]  # an override replaces the default
+    cfg = compose("train", base + list(overrides), return_hydra_config=True)
+    with open_dict(cfg):
+        cfg.paths.output_dir = str(tmp_path / "run")
+        cfg.hydra.runtime.output_dir = str(tmp_path / "run")
+        cfg.hydra.job.num = 0
+    HydraConfig().set_config(cfg)
+    return cfg
+
+
+def short(*overrides: str) -> list[str]:
+    return ["trainer.max_epochs=1", "trainer.limit_train_batches=2", "trainer.limit_val_batches=1",
+            "trainer.limit_test_batches=1", *overrides]
