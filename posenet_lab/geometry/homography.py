@@ -117,6 +117,22 @@ def compose_translation(t_cam2: Tensor, cam2_R_cam1: Tensor, delta_t_cam1: Tenso
     return t_cam2 + (cam2_R_cam1 @ delta_t_cam1.unsqueeze(-1)).squeeze(-1)
 
 
+def propagate_translation(t_b: Tensor, c_R_b: Tensor, n_b: Tensor, dt_ratio: Tensor | float = 1.0) -> Tensor:
+    """The prior pose of the next pair along a flight, at constant world velocity.
+
+    The previous pair (camera ``a`` -> ``b``) gave ``t_b`` (in ``b``'s frame, scaled by ``a``'s distance ``d_a``); the
+    next pair is ``b`` -> ``c`` with relative rotation ``c_R_b``. Then ``t_c = c_R_b t_b (Δt_bc / Δt_ab) / (1 + n_bᵀ t_b)``:
+    rotated into ``c``'s frame, rescaled to the new time step (``dt_ratio``) and to ``b``'s distance
+    (``d_b / d_a = 1 + n_bᵀ t_b``, as in :func:`invert_rtn`). Shapes ``(..., 3)``, ``(..., 3, 3)``, ``(..., 3)``.
+    """
+    d_b_over_d_a = 1.0 + (n_b * t_b).sum(-1, keepdim=True)
+    rotated = (c_R_b @ t_b.unsqueeze(-1)).squeeze(-1)
+    ratio = torch.as_tensor(dt_ratio, dtype=t_b.dtype, device=t_b.device)
+    if ratio.dim() > 0:
+        ratio = ratio.unsqueeze(-1)
+    return rotated * ratio / d_b_over_d_a
+
+
 def residual_homography(cam2_H_first: Tensor, cam2_H_cam1: Tensor) -> Tensor:
     """What is left of ``cam2_H_cam1`` once image 2 has been warped by ``cam2_H_first`` (e.g. derotated):
     ``cam2_H_first⁻¹ @ cam2_H_cam1``, mapping camera 1 into the already warped image. ``(..., 3, 3)``."""

@@ -21,11 +21,11 @@ Conventions (those of OpenCV and of ``CONVENTIONS.md``):
   (``BORDER_CONSTANT``) outside.
 
 Maps: ``cv2.remap`` is given OpenCV's float32 tables (:attr:`Resampler.map_x` / :attr:`Resampler.map_y`), not
-``cv2.convertMaps``' fixed-point form. With the OpenCV installed here (5.1.0) float maps are both faster (about
-0.08 ms against 0.15-0.25 ms per 640 x 480 -> 320 x 224 frame on a loaded 2-core machine) and exact: they
-interpolate at the float position (within 0.5 grey levels of an exact float64 bilinear reference), whereas the
-fixed-point maps quantise positions to 1/32 px (up to 6.5 grey levels off on a noise image). Older OpenCV
-releases may quantise float maps internally to the same 1/32 px; the maps themselves are exact to float32.
+``cv2.convertMaps``' fixed-point form. With the OpenCV installed here (5.1.0) float maps are as fast (about
+0.15 ms per 640 x 480 -> 320 x 224 frame for either, median of 50, on a loaded 2-core machine) and exact: they
+interpolate at the float position (within 0.5 grey levels of a float64 bilinear reference), whereas fixed-point
+maps quantise positions to 1/32 px (up to 6.5 grey levels off on a noise image). Older OpenCV releases may
+quantise float maps internally to the same 1/32 px; the maps themselves are exact to float32.
 """
 
 from __future__ import annotations

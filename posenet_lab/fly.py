@@ -1,0 +1,129 @@
+"""The network along a flight: ``python -m posenet_lab.fly run=RUN_DIR sequence=DIR [attitude=madgwick|truth]
+[prior=zero|previous|truth] [backend=...] [baselines=[sift,...]] [equalize=true]``.
+
+Writes ``RUN_DIR/fly/<sequence>/``: ``metrics.json`` (per method: RMSE of the distance-scaled world velocity per
+axis, failure rate, frames/s; the attitude's tilt error), ``predictions.csv`` (per pair) and ``v_over_d.png``
+(the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.run` for the conventions.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import hydra
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from posenet_lab.baselines import MATCHERS, FeatureBaseline
+from posenet_lab.flight.attitude import build_attitude
+from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.registry import UnknownEntryError
+from posenet_lab.runs import Run, RunError
+from posenet_lab.sequences import SequenceError, open_sequence
+
+log = logging.getLogger(__name__)
+
+
+class FlightError(ValueError):
+    """A setting or input the flight evaluation cannot use (the message names it)."""
+
+
+def network_method(run_dir: Path, cfg: DictConfig, workdir: Path):
+    from posenet_lab.evaluate import network_runner
+
+    runner, net, _ = network_runner(run_dir, cfg, workdir)
+    K = net.K.double()
+    target = Intrinsics(fx=float(K[0, 0]), fy=float(K[1, 1]), cx=float(K[0, 2]), cy=float(K[1, 2]),
+                        width=net.image_hw[1], height=net.image_hw[0])
+
+    def method(img1, img2, pair_u8, pose, K):
+        return runner(img1, img2, pose)[0], True
+
+    return method, target
+
+
+def baseline_method(name: str, cfg: DictConfig):
+    baseline = FeatureBaseline(name, bool(cfg.equalize), int(cfg.max_matches), float(cfg.ransac.threshold_px),
+                               int(cfg.ransac.iterations), int(cfg.seed))
+    baseline.equalize = False  # the runner equalises once for every baseline
+
+    def method(img1, img2, pair_u8, pose, K):
+        estimate = baseline.estimate(pair_u8[0], pair_u8[1], pose[0].double().numpy(), K)
+        return estimate.t_cam2, estimate.ok
+
+    return method
+
+
+def zero_method(img1, img2, pair_u8, pose, K):
+    return np.zeros(3), True
+
+
+def fly(cfg: DictConfig) -> dict:
+    """Check every setting, open the flight, run every method; returns what ``metrics.json`` holds."""
+    for name in cfg.baselines or []:
+        try:
+            MATCHERS.get(name)
+        except UnknownEntryError as error:
+            raise FlightError(str(error)) from None
+    attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
+    run_dir = Path(cfg.run) if cfg.run else None
+    if run_dir is not None:
+        Run(run_dir).checkpoint(cfg.ckpt)  # a run without checkpoints fails here, naming the folder
+    sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
+    out = Path(cfg.out) if cfg.out else (Run(run_dir).path / "fly" / sequence.name if run_dir
+                                         else Path("outputs/fly") / sequence.name)
+    methods, target = {}, Intrinsics()
+    workdir = out / "work"
+    if run_dir is not None:
+        workdir.mkdir(parents=True, exist_ok=True)
+        methods["network"], target = network_method(run_dir, cfg, workdir)
+    for name in cfg.baselines or []:
+        methods[name] = baseline_method(name, cfg)
+    methods["zero"] = zero_method
+
+    estimate = attitude_source.estimate(sequence)
+    world_R_imu = estimate.at(sequence.frames.t)
+    cam_R_world = sequence.cam_R_imu @ world_R_imu.transpose(0, 2, 1)
+    frames = (int(cfg.frames.start), None if cfg.frames.stop is None else int(cfg.frames.stop), int(cfg.frames.step))
+    with torch.inference_mode():
+        result = run_flight(sequence, cam_R_world, methods, target, str(cfg.prior), frames, bool(cfg.equalize))
+    truth = result["truth"]
+    world_R_cam2 = truth.world_R_cam2 if truth is not None else cam_R_world[result["second"]].transpose(0, 2, 1)
+    metrics = {"sequence": str(sequence.source), "format": sequence.format, "name": sequence.name,
+               "prior": str(cfg.prior), "equalize": bool(cfg.equalize),
+               "attitude": attitude_metrics(sequence, world_R_imu, str(cfg.attitude)),
+               "target_camera": {"fx": target.fx, "fy": target.fy, "cx": target.cx, "cy": target.cy,
+                                 "width": target.width, "height": target.height},
+               **flight_metrics(result, world_R_cam2)}
+    if run_dir is not None:
+        metrics["run"] = str(run_dir)
+        metrics["backend"] = str(cfg.backend)
+    out.mkdir(parents=True, exist_ok=True)
+    write_predictions(out / "predictions.csv", result, sequence.frames.t, world_R_cam2)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    if cfg.plots:
+        plot_flight(out / "v_over_d.png", result, sequence.frames.t, world_R_cam2,
+                    f"{sequence.name}: v/d per world axis (prior={cfg.prior}, attitude={cfg.attitude})")
+    print(f"FLY_DIR {out}")
+    for name in methods:
+        m = metrics[name]
+        rmse = [m.get(f"rmse_v_over_d_{a}") for a in "xyz"]
+        shown = np.round(rmse, 4).tolist() if None not in rmse else "-"
+        print(f"  {name:10s} RMSE v/d {shown}  failures {m['failure_rate']:.3f}")
+    return metrics
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="fly_eval")
+def main(cfg: DictConfig) -> None:
+    try:
+        fly(cfg)
+    except (FlightError, SequenceError, RunError) as error:
+        raise SystemExit(f"error: {error}") from None
+
+
+if __name__ == "__main__":
+    main()

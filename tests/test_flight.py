@@ -1,0 +1,142 @@
+"""Networks along flights: attitude sources, the translation prior, the pair-after-pair runner and its CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from posenet_lab.configs import compose
+from posenet_lab.flight import ATTITUDE_SOURCES, build_attitude, run_flight, tilt_error_deg
+from posenet_lab.flight.attitude import AttitudeEstimate, interpolate_rotations
+from posenet_lab.flight.run import flight_metrics
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence
+
+from .test_sequences import write_euroc
+
+
+def wobbling_hover(rate_hz: float = 200.0, seconds: float = 6.0):
+    """A hovering drone that yaws and rocks: t, world_R_imu (FRD in the z-down world), gyro, accel (no noise)."""
+    t = np.arange(int(seconds * rate_hz)) / rate_hz
+    euler_zyx = np.stack([0.4 * t, 0.15 * np.sin(1.3 * t), 0.2 * np.sin(0.9 * t)], axis=1)  # yaw, pitch, roll
+    rotation = Rotation.from_euler("ZYX", euler_zyx)  # world_R_body (intrinsic Z-Y-X)
+    world_R_imu = rotation.as_matrix()
+    # Body rates from consecutive orientations: R_k+1 = R_k exp([w] dt).
+    omega = np.zeros((len(t), 3))
+    omega[:-1] = (rotation[:-1].inv() * rotation[1:]).as_rotvec() * rate_hz
+    omega[-1] = omega[-2]
+    specific_force_world = np.array([0.0, 0.0, -9.81])  # hovering: a = 0, f = a - g with g down
+    accel = np.einsum("nji,j->ni", world_R_imu, specific_force_world)
+    return t, world_R_imu, omega, accel
+
+
+def sequence_from_imu(t, world_R_imu, gyro, accel) -> Sequence:
+    from posenet_lab.sequences import GroundTruth
+
+    truth = GroundTruth(t, np.zeros((len(t), 3)) + [0, 0, -2.0], world_R_imu, np.zeros((len(t), 3)))
+    camera = CameraModel(320, 224, 159.5, 159.5, 159.5, 111.5)
+    return Sequence("wobble", Path("."), "memory", Frames(t[::20], lambda i: np.zeros((224, 320), np.uint8),
+                                                               ["f"] * len(t[::20])),
+                    camera, np.eye(4), imu_frame="frd", load_imu=lambda: ImuSamples(t, gyro, accel),
+                    load_ground_truth=lambda: truth)
+
+
+def test_madgwick_follows_the_tilt_of_a_rocking_drone():
+    t, world_R_imu, gyro, accel = wobbling_hover()
+    sequence = sequence_from_imu(t, world_R_imu, gyro + [0.01, -0.02, 0.005], accel)  # with a gyro bias
+    estimate = build_attitude("madgwick", {"init": "accelerometer"}).estimate(sequence)
+    error = tilt_error_deg(estimate.world_R_imu, world_R_imu)
+    assert np.sqrt(np.mean(error[200:] ** 2)) < 1.0  # degrees, after the first second
+    # With (almost) no accelerometer correction the gyro bias makes the tilt drift.
+    drifting = build_attitude("madgwick", {"gain": 1e-9}).estimate(sequence)
+    assert tilt_error_deg(drifting.world_R_imu, world_R_imu)[-1] > 3 * error[-1]
+    truth = build_attitude("truth").estimate(sequence)
+    assert np.allclose(truth.at(t[5:7]), world_R_imu[5:7], atol=1e-9)
+
+
+def test_attitude_sources_and_settings_are_checked():
+    assert ATTITUDE_SOURCES.available() == ["truth", "madgwick"]
+    with pytest.raises(ValueError, match="attitude='ekf' is unknown"):
+        build_attitude("ekf")
+    with pytest.raises(ValueError, match="attitude_settings.init='zero'"):
+        build_attitude("madgwick", {"init": "zero"})
+    with pytest.raises(ValueError, match="attitude_settings for attitude='madgwick'.*gian"):
+        build_attitude("madgwick", {"gian": 0.1})
+
+
+def test_rotation_interpolation_is_exact_at_the_samples_and_refuses_extrapolation():
+    rotations = Rotation.random(5, random_state=2).as_matrix()
+    t = np.arange(5.0)
+    np.testing.assert_allclose(interpolate_rotations(t, rotations, t), rotations, atol=1e-12)
+    half = interpolate_rotations(t, rotations, np.array([0.5]))[0]
+    assert np.allclose(half @ half.T, np.eye(3), atol=1e-12)
+    with pytest.raises(ValueError, match="outside the attitude estimate"):
+        AttitudeEstimate(t, rotations).at(np.array([5.5]))
+
+
+def test_ground_truth_translation_as_the_prediction_gives_zero_error(tmp_path):
+    """Conventions along a flight: the truth's t, turned into v/d, is the truth's v/d (and the prior=truth input)."""
+    sequence = open_sequence(write_euroc(tmp_path / "euroc", frames=6))
+    estimate = build_attitude("truth").estimate(sequence)
+    cam_R_world = sequence.cam_R_imu @ estimate.at(sequence.frames.t).transpose(0, 2, 1)
+    seen = []
+
+    def echo_prior(img1, img2, pair_u8, pose, K):  # returns its input translation: the prior
+        seen.append(pose[0, 5:].double().numpy())
+        return pose[0, 5:].double().numpy(), True
+
+    target = Intrinsics()
+    result = run_flight(sequence, cam_R_world, {"truth": echo_prior}, target, prior="truth")
+    metrics = flight_metrics(result, result["truth"].world_R_cam2)
+    assert metrics["truth"]["rmse_v_over_d"] < 1e-6 and metrics["pairs"] == 5
+    # The circle: 1.5 m/s at 2 m, so ‖v‖/d is about 0.75 1/s (the camera sits a few cm off the IMU).
+    assert metrics["ground_truth"]["mean_speed_over_d"] == pytest.approx(0.75, rel=0.03)  # camera lever arm
+    zero = run_flight(sequence, cam_R_world, {"zero": lambda *a: (np.zeros(3), True)}, target, prior="zero")
+    assert flight_metrics(zero, zero["truth"].world_R_cam2)["zero"]["rmse_v_over_d"] > 0.2  # 0.76 1/s, horizontal
+
+
+def test_the_previous_prior_carries_a_constant_velocity_exactly(tmp_path):
+    sequence = open_sequence(write_euroc(tmp_path / "euroc", frames=6))
+    cam_R_world = sequence.cam_R_imu @ build_attitude("truth").estimate(sequence).at(sequence.frames.t) \
+        .transpose(0, 2, 1)
+    priors = []
+    truth_t = []
+
+    def oracle(img1, img2, pair_u8, pose, K):
+        priors.append(pose[0, 5:].double().numpy())
+        return truth_t[len(priors) - 1], True
+
+    from posenet_lab.flight.run import pair_truth
+
+    first = np.arange(5)
+    truth = pair_truth(sequence, first, first + 1)
+    truth_t.extend(truth.t_cam2)
+    run_flight(sequence, cam_R_world, {"oracle": oracle}, Intrinsics(), prior="previous")
+    assert not priors[0].any()  # the first pair has no previous prediction
+    # On a circle at constant speed the world velocity turns slowly: the carried prior is close to the truth.
+    for k in range(1, 5):
+        assert np.linalg.norm(priors[k] - truth.t_cam2[k]) < 0.05 * np.linalg.norm(truth.t_cam2[k])
+
+
+def test_fly_cli_writes_metrics_predictions_and_the_plot(tmp_path):
+    from posenet_lab.fly import FlightError, fly
+
+    root = write_euroc(tmp_path / "V1_01_easy", frames=5)
+    cfg = compose("fly_eval", [f"sequence={root}", f"out={tmp_path / 'out'}", "attitude=truth",
+                               "baselines=[orb]", "prior=zero"])
+    metrics = fly(cfg)
+    saved = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert saved["pairs"] == 4 and {"orb", "zero"} <= set(saved) and saved["attitude"]["tilt_rms_deg"] == 0.0
+    assert metrics["zero"]["rmse_v_over_d"] > 0
+    header = (tmp_path / "out" / "predictions.csv").read_text().splitlines()[0].split(",")
+    assert {"t1", "prior_x", "orb_v_over_d_x", "truth_v_over_d_x", "truth_height"} <= set(header)
+    assert (tmp_path / "out" / "v_over_d.png").stat().st_size > 1000
+    with pytest.raises(FlightError, match="baselines='brisk' is unknown"):
+        fly(compose("fly_eval", [f"sequence={root}", "baselines=[brisk]"]))
+    with pytest.raises(ValueError, match="prior='last' is unknown"):
+        fly(compose("fly_eval", [f"sequence={root}", "prior=last", "attitude=truth", f"out={tmp_path / 'o2'}"]))
