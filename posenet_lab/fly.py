@@ -1,7 +1,8 @@
 """The network along a flight: ``python -m posenet_lab.fly run=RUN_DIR sequence=DIR [attitude=madgwick|truth]
 [prior=zero|previous|truth] [backend=...] [baselines=[sift,...]] [equalize=true]``.
 
-Writes ``RUN_DIR/fly/<sequence>/``: ``metrics.json`` (per method: RMSE of the distance-scaled world velocity per
+Writes ``RUN_DIR/fly/<sequence>/prior_<prior>_attitude_<attitude>[_eq]/`` (baselines on equalised frames are
+called ``<name>_eq``): ``metrics.json`` (per method: RMSE of the distance-scaled world velocity per
 axis, failure rate, frames/s; the attitude's tilt error), ``predictions.csv`` (per pair) and ``v_over_d.png``
 (the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.run` for the conventions.
 """
@@ -74,15 +75,16 @@ def fly(cfg: DictConfig) -> dict:
     if run_dir is not None:
         Run(run_dir).checkpoint(cfg.ckpt)  # a run without checkpoints fails here, naming the folder
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
-    out = Path(cfg.out) if cfg.out else (Run(run_dir).path / "fly" / sequence.name if run_dir
-                                         else Path("outputs/fly") / sequence.name)
+    variant = f"prior_{cfg.prior}_attitude_{cfg.attitude}" + ("_eq" if cfg.equalize else "")
+    out = Path(cfg.out) if cfg.out else (Run(run_dir).path if run_dir else Path("outputs")) / "fly" / \
+        sequence.name / variant
     methods, target = {}, Intrinsics()
     workdir = out / "work"
     if run_dir is not None:
         workdir.mkdir(parents=True, exist_ok=True)
         methods["network"], target = network_method(run_dir, cfg, workdir)
     for name in cfg.baselines or []:
-        methods[name] = baseline_method(name, cfg)
+        methods[f"{name}_eq" if cfg.equalize else name] = baseline_method(name, cfg)
     methods["zero"] = zero_method
 
     estimate = attitude_source.estimate(sequence)

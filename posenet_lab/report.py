@@ -56,6 +56,7 @@ def collect(path: Path) -> dict:
         "receptive_fields": format_receptive_fields(net.receptive_fields()),
         "metrics": run.metrics().get("metrics", {}),
         "evaluations": run.evaluations(),
+        "flights": run.flights(),
         "plots": [str(p) for p in sorted((path / "eval").glob("*/*.png"))],
     }
 
@@ -108,8 +109,50 @@ def tables(rows: list[dict]) -> str:
                     out.append(f"| {i} | {name} | {method} | {100 * m['inlier_rate']:.1f} | "
                                f"{100 * m['failure_rate']:.1f} | {_triple(m['epe_std'])} | "
                                f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {speed} |")
+    out += flight_tables(rows)
     out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`" for i, r in enumerate(rows)]
     return "\n".join(out) + "\n"
+
+
+def _velocity_rmse(entry: dict) -> str:
+    values = [entry.get(f"rmse_v_over_d_{a}") for a in "xyz"]
+    return "(" + ", ".join(f"{v:.3f}" for v in values) + ")" if None not in values else "–"
+
+
+def flight_tables(rows: list[dict]) -> list[str]:
+    """Tables V (methods along each flight, zero prior) and VI (prior pose against zero input) in their shape."""
+    flights = [(i, f) for i, r in enumerate(rows) for f in r.get("flights", [])]
+    if not flights:
+        return []
+    methods = ["network"] + sorted({m for _, f in flights for m, e in f.items()
+                                    if isinstance(e, dict) and "failure_rate" in e and m not in ("network", "zero")})
+    methods.append("zero")
+    out = ["", "## Table V shape: along flights (RMSE of v/d per world axis, 1/s; prior zero)", "",
+           "| run | flight | mean / max ‖v‖/d | attitude (tilt RMS °) | " + " | ".join(methods) + " |",
+           "|---|---|---|---|" + "---|" * len(methods)]
+    for i, f in flights:
+        if f.get("prior") != "zero":
+            continue
+        truth = f.get("ground_truth", {})
+        speeds = f"{truth['mean_speed_over_d']:.2f} / {truth['max_speed_over_d']:.2f}" if truth else "–"
+        attitude = f["attitude"]
+        tilt = f"{attitude['source']} ({attitude['tilt_rms_deg']:.2f})" if "tilt_rms_deg" in attitude \
+            else attitude["source"]
+        cells = [_velocity_rmse(f[m]) if m in f else "–" for m in methods]
+        out.append(f"| {i} | {f['name']} | {speeds} | {tilt} | " + " | ".join(cells) + " |")
+    by_flight: dict[tuple, dict] = {}
+    for i, f in flights:
+        if "network" in f:
+            by_flight.setdefault((i, f["name"], f["attitude"]["source"]), {})[f["prior"]] = f["network"]
+    paired = {k: v for k, v in by_flight.items() if "zero" in v and len(v) > 1}
+    if paired:
+        out += ["", "## Table VI shape: prior pose against zero input (network, RMSE of v/d, 1/s)", "",
+                "| run | flight | attitude | zero input | previous prediction | ground-truth prior |",
+                "|---|---|---|---|---|---|"]
+        for (i, name, attitude), priors in paired.items():
+            cells = [_velocity_rmse(priors[p]) if p in priors else "–" for p in ("zero", "previous", "truth")]
+            out.append(f"| {i} | {name} | {attitude} | " + " | ".join(cells) + " |")
+    return out
 
 
 def markdown_to_html(markdown: str, plots: list[str]) -> str:

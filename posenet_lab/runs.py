@@ -168,6 +168,10 @@ class Run:
     def evaluations(self) -> dict[str, dict]:
         return {p.parent.name: json.loads(p.read_text()) for p in sorted((self.path / "eval").glob("*/metrics.json"))}
 
+    def flights(self) -> list[dict]:
+        """Every ``python -m posenet_lab.fly`` result of the run (``fly/<sequence>/<variant>/metrics.json``)."""
+        return [json.loads(p.read_text()) for p in sorted((self.path / "fly").glob("*/*/metrics.json"))]
+
 
 def find_runs(paths: list[Path]) -> list[Path]:
     """Run folders at or directly below each path (a sweep's job folders, in job order)."""

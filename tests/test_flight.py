@@ -133,6 +133,9 @@ def test_fly_cli_writes_metrics_predictions_and_the_plot(tmp_path):
     saved = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert saved["pairs"] == 4 and {"orb", "zero"} <= set(saved) and saved["attitude"]["tilt_rms_deg"] == 0.0
     assert metrics["zero"]["rmse_v_over_d"] > 0
+    equalised = fly(compose("fly_eval", [f"sequence={root}", f"out={tmp_path / 'eq'}", "attitude=truth",
+                                         "baselines=[orb]", "equalize=true", "plots=false"]))
+    assert "orb_eq" in equalised and "orb" not in equalised
     header = (tmp_path / "out" / "predictions.csv").read_text().splitlines()[0].split(",")
     assert {"t1", "prior_x", "orb_v_over_d_x", "truth_v_over_d_x", "truth_height"} <= set(header)
     assert (tmp_path / "out" / "v_over_d.png").stat().st_size > 1000
@@ -140,3 +143,27 @@ def test_fly_cli_writes_metrics_predictions_and_the_plot(tmp_path):
         fly(compose("fly_eval", [f"sequence={root}", "baselines=[brisk]"]))
     with pytest.raises(ValueError, match="prior='last' is unknown"):
         fly(compose("fly_eval", [f"sequence={root}", "prior=last", "attitude=truth", f"out={tmp_path / 'o2'}"]))
+
+
+def test_report_shows_tables_v_and_vi_for_the_flights_it_finds(tmp_path):
+    from omegaconf import OmegaConf
+
+    from posenet_lab.fly import fly
+    from posenet_lab.report import main as report_main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    OmegaConf.save(compose("train", ["model=table1_row8"]), run / "config.yaml")
+    root = write_euroc(tmp_path / "V1_01_easy", frames=4)
+    for prior in ("zero", "truth"):
+        out = run / "fly" / "V1_01_easy" / f"prior_{prior}_attitude_truth"
+        metrics = fly(compose("fly_eval", [f"sequence={root}", f"out={out}", "attitude=truth", f"prior={prior}",
+                                           "baselines=[orb]", "plots=false"]))
+        # Stand in for a network: the zero method's entry under the network's name.
+        metrics["network"] = metrics["zero"] if prior == "zero" else {**metrics["zero"], "rmse_v_over_d_x": 0.0}
+        (out / "metrics.json").write_text(json.dumps(metrics))
+    assert report_main([f"runs={run}", f"out={tmp_path / 'report'}"]) == 0
+    markdown = (tmp_path / "report" / "report.md").read_text()
+    assert "## Table V shape" in markdown and "| 0 | V1_01_easy |" in markdown
+    assert "| network | orb | zero |" in markdown
+    assert "## Table VI shape" in markdown and "| 0 | V1_01_easy | truth | (" in markdown
