@@ -180,7 +180,7 @@ def euroc(tmp_path) -> Path:
 
 
 def test_formats_are_registered_and_detected(uzh, euroc, tmp_path):
-    assert SEQUENCE_FORMATS.available() == ["euroc", "uzh_fpv"]
+    assert SEQUENCE_FORMATS.available() == ["euroc", "rosbag", "uzh_fpv"]
     assert detect_format(uzh) == "uzh_fpv" and detect_format(euroc) == "euroc"
     assert detect_format(euroc / "mav0") == "euroc"
     with pytest.raises(SequenceError, match="has no known layout; set sequence.format"):

@@ -11,6 +11,15 @@ import numpy as np
 from ..sequence import CameraModel, SequenceError
 
 
+def to_grey(image: np.ndarray) -> np.ndarray:
+    """An image as ``(H, W) uint8`` grey: colour (BGR, BGRA) converted, 16-bit scaled down."""
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY if image.shape[2] == 4 else cv2.COLOR_BGR2GRAY)
+    if image.dtype == np.uint16:
+        image = (image >> 8).astype(np.uint8)
+    return image
+
+
 def image_loader(paths: list[Path], names: list[str]) -> Callable[[int], np.ndarray]:
     """``index -> (H, W) uint8`` grey image; an unreadable or truncated file names the list entry."""
 
@@ -18,11 +27,7 @@ def image_loader(paths: list[Path], names: list[str]) -> Callable[[int], np.ndar
         image = cv2.imread(str(paths[index]), cv2.IMREAD_UNCHANGED)
         if image is None:
             raise SequenceError(f"{names[index]}: image {str(paths[index])!r} is missing, truncated or not an image")
-        if image.ndim == 3:
-            image = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY if image.shape[2] == 4 else cv2.COLOR_BGR2GRAY)
-        if image.dtype == np.uint16:
-            image = (image >> 8).astype(np.uint8)
-        return image
+        return to_grey(image)
 
     return load
 
