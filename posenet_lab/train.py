@@ -20,7 +20,7 @@ from lightning.pytorch.callbacks import ModelCheckpoint
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import compose
-from posenet_lab.runs import export_network, load_checkpoint, network_state, write_config
+from posenet_lab.runs import export_network, is_run, load_checkpoint, network_state, write_config
 from posenet_lab.training import PoseNetModule
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
@@ -79,6 +79,25 @@ def _cause(error: InstantiationException) -> str:
     return str(error.__cause__) if error.__cause__ is not None else str(error).strip()
 
 
+def check_run_dir_is_free(run_dir: Path, ckpt_path: str | None) -> None:
+    """A folder that already holds a run is never trained into again (its config and checkpoints would be mixed
+    with another run's), unless the run is resumed from one of its own checkpoints (``ckpt_path``). Checked by the
+    first process only: under DDP the other ranks start in the folder the first one has begun to write."""
+    from lightning.pytorch.utilities.rank_zero import rank_zero_only
+
+    if getattr(rank_zero_only, "rank", 0) != 0:
+        return
+    holds_run = is_run(run_dir) or any((run_dir / "checkpoints").glob("*.ckpt"))
+    if not holds_run:
+        return
+    if ckpt_path is not None and Path(ckpt_path).resolve().is_relative_to(run_dir.resolve()):
+        return
+    raise ConfigError(
+        f"RUN_DIR {str(run_dir)!r} already holds a run (config.yaml or checkpoints); training into it would mix "
+        "two runs. Choose another hydra.run.dir, or resume it with ckpt_path=<RUN_DIR>/checkpoints/last.ckpt"
+    )
+
+
 def train(cfg: DictConfig) -> dict:
     """Fit, test, export; returns the final metrics (also written to ``RUN_DIR/metrics.json``).
 
@@ -86,6 +105,7 @@ def train(cfg: DictConfig) -> dict:
     written once the config has been checked, before any data is generated.
     """
     run_dir = Path(cfg.paths.output_dir)
+    check_run_dir_is_free(run_dir, cfg.ckpt_path)
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
     module = build_module(cfg, net, run_dir / "figures")

@@ -237,3 +237,18 @@ def test_posenet_planar_folders_train(tmp_path, planar_fixture_root):
     cfg = make_cfg(tmp_path, root, "data=planar", "model=table1_row8", "loss=photometric", "debug=fdr")
     result = train(cfg)
     assert result["global_step"] == 1 and result["metrics"]["val/epe"] > 0
+
+
+def test_a_folder_that_holds_a_run_is_not_trained_into_again(tmp_path, tiny_data):
+    first = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", *short("export=false", "test=false")))
+    run = Path(first["run_dir"])
+    config_before = (run / "config.yaml").read_text()
+    checkpoints_before = sorted(p.name for p in (run / "checkpoints").iterdir())
+    with pytest.raises(ConfigError, match="already holds a run.*ckpt_path=<RUN_DIR>/checkpoints/last.ckpt"):
+        train(make_cfg(tmp_path, tiny_data, "model=table2_row6", *short("export=false", "test=false")))
+    assert (run / "config.yaml").read_text() == config_before  # nothing of the first run was touched
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == checkpoints_before
+    # Resuming the run from its own checkpoint is what the folder is for.
+    resumed = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", f"ckpt_path={run / 'checkpoints' / 'last.ckpt'}",
+                             *short("trainer.max_epochs=2", "export=false", "test=false")))
+    assert resumed["global_step"] == 4
