@@ -1,5 +1,5 @@
-"""EuRoC / ASL folders (``mav0/cam0``, ``mav0/imu0``, ``mav0/state_groundtruth_estimate0``), the layout most VIO
-datasets use.
+"""EuRoC / ASL folders (``mav0/cam0``, ``mav0/imu0``, ``mav0/state_groundtruth_estimate0``, optionally
+``mav0/range0`` for a downward range finder), the layout most VIO datasets use.
 
 Conversions, once, here: nanoseconds -> seconds; the z-up world -> z down; ``T_BS`` (sensor -> body) of the
 camera and the IMU -> ``cam_T_imu``; the ground truth (the body's pose, w-first quaternion, velocity) -> the IMU's.
@@ -15,7 +15,7 @@ import numpy as np
 
 from posenet_lab.geometry.frames import NED_R_ZUP, pose_zup_to_ned, quaternion_to_rotation
 
-from ..sequence import Frames, GroundTruth, ImuSamples, Sequence, SequenceError
+from ..sequence import Frames, GroundTruth, ImuSamples, RangeSamples, Sequence, SequenceError
 from ..textio import check_gaps, check_increasing, numbers, read_table
 from . import SEQUENCE_FORMATS
 from .calibration import camera_model, euroc_sensor
@@ -61,6 +61,7 @@ class EurocReader:
         check_resolution(load, camera, cam_sensor_file)
 
         gt_file = mav / self.ground_truth / "data.csv"
+        range_file = mav / "range0" / "data.csv"
         return Sequence(
             name=root.name, source=root, format="euroc",
             frames=Frames(t_cam * 1e-9 + self.shift, load, names), camera=camera,
@@ -68,7 +69,16 @@ class EurocReader:
             floor_z=-self.floor_z,
             load_imu=lambda: self.read_imu(imu_dir / "data.csv"),
             load_ground_truth=(lambda: self.read_ground_truth(gt_file, body_T_imu)) if gt_file.is_file() else None,
+            load_range=(lambda: self.read_range(range_file)) if range_file.is_file() else None,
         )
+
+    def read_range(self, path: Path) -> RangeSamples:
+        """``range0/data.csv``: ns, distance (m) along the range finder's axis (not in EuRoC itself; rigs with a
+        downward range finder, and data_gen.fly, write it)."""
+        rows, lines = read_table(path, 2, delimiter=",", what="range table")
+        t = np.array([int(row[0]) for row in rows], dtype=np.int64) * 1e-9
+        check_increasing(t, path, lines, "range")
+        return RangeSamples(t, numbers(rows, 1, 2)[:, 0])
 
     def read_imu(self, path: Path) -> ImuSamples:
         rows, lines = read_table(path, 7, delimiter=",", what="IMU table")

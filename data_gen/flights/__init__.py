@@ -1,0 +1,8 @@
+"""Simulated flights over a textured floor (``python -m data_gen.fly``): a quadrotor-consistent trajectory, its
+IMU, range finder and ground truth, frames rendered with exposure blur, written as EuRoC or UZH-FPV folders that
+:func:`posenet_lab.sequences.open_sequence` reads back.
+
+Modules: :mod:`.trajectory` (position terms, attitude from the thrust direction, body rates), :mod:`.sensors`
+(IMU with Kalibr-style noise, range finder), :mod:`.camera` (mounts, the floor, pinhole and fisheye rendering),
+:mod:`.writers` (EuRoC and UZH-FPV layouts), :mod:`.settings` (validation before any work).
+"""

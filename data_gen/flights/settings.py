@@ -1,0 +1,253 @@
+"""Checks of a ``fly`` config, run before any work, with messages that name the setting (as ``data_gen.config``).
+
+:func:`validate` returns a :class:`Plan`: the checked values, the clock (integer nanoseconds, so that files and
+simulation share exact times) and the trajectory, already checked for feasibility (height, tilt, heading).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue
+
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.sequences.sequence import CameraModel, SequenceError
+
+from ..config import ConfigError
+from .camera import CAMERA_TILTS_DEG, cam_T_body
+from .trajectory import AXES, TERM_KINDS, YAW_MODES, States, Trajectory
+
+FORMATS = ("euroc", "uzh_fpv")
+RENDERERS = ("cv2", "torch")
+
+
+@dataclass
+class Plan:
+    """Everything a run needs, checked."""
+
+    cfg: DictConfig
+    out: Path
+    format: str
+    camera_name: str
+    trajectory: Trajectory
+    cam_T_imu: np.ndarray
+    camera: CameraModel           # the camera the frames are rendered with (and calibrated as)
+    imu_ns: np.ndarray            # (N,) int64 IMU / ground-truth times on the output clock
+    frame_ns: np.ndarray          # (F,) int64 frame (mid-exposure) times
+    range_ns: np.ndarray          # (R,) int64 range-finder times
+    start_ns: int
+    exposure_s: float
+    renders: int
+    states: States | None = None  # at imu_ns: the ground truth
+
+
+    def relative(self, ns: np.ndarray) -> np.ndarray:
+        """Seconds since the flight's start of clock times ``ns``."""
+        return (np.asarray(ns, dtype=np.int64) - self.start_ns) * 1e-9
+
+    def render_times(self, frame: int) -> np.ndarray:
+        """``(renders,)`` seconds since the start at which frame ``frame``'s renders are taken: the midpoints of
+        ``renders`` equal slices of its exposure, which is centred on its timestamp."""
+        mid = self.relative(self.frame_ns[frame : frame + 1])[0]
+        return mid - self.exposure_s / 2 + (np.arange(self.renders) + 0.5) * self.exposure_s / self.renders
+
+
+def _number(cfg, key: str, positive: bool = False, non_negative: bool = False, integer: bool = False) -> float:
+    try:
+        value = OmegaConf.select(cfg, key, throw_on_missing=True)
+    except MissingMandatoryValue:
+        raise ConfigError(f"{key} must be set") from None
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key} must be a number, got {value!r}")
+    if not math.isfinite(float(value)):
+        raise ConfigError(f"{key} must be finite, got {value!r}")
+    if integer and int(value) != value:
+        raise ConfigError(f"{key} must be an integer, got {value!r}")
+    if positive and not value > 0:
+        raise ConfigError(f"{key} must be positive, got {value!r}")
+    if non_negative and value < 0:
+        raise ConfigError(f"{key} must be >= 0, got {value!r}")
+    return float(value)
+
+
+def _vector(cfg, key: str, size: int) -> np.ndarray:
+    value = OmegaConf.select(cfg, key)
+    try:
+        array = np.asarray(list(value), dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key} must be a list of {size} numbers, got {value!r}") from None
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ConfigError(f"{key} must be a list of {size} finite numbers, got {value!r}")
+    return array
+
+
+def _choice(cfg, key: str, choices) -> str:
+    value = OmegaConf.select(cfg, key)
+    if value not in choices:
+        raise ConfigError(f"{key}={value!r} is unknown; use one of {list(choices)}")
+    return str(value)
+
+
+def validate_flight(flight: DictConfig) -> Trajectory:
+    """Check a ``flight`` preset's settings; returns its trajectory."""
+    if flight is None:
+        raise ConfigError("flight must be a preset (flight=hover|figure8|shuttle|flight1..flight4)")
+    wrapped = OmegaConf.create({"flight": flight})
+    _vector(wrapped, "flight.origin", 2)
+    _number(wrapped, "flight.height_m", positive=True)
+    _choice(wrapped, "flight.yaw", YAW_MODES)
+    _number(wrapped, "flight.yaw_deg")
+    if flight.get("yaw_rate_deg_s") is not None:
+        _number(wrapped, "flight.yaw_rate_deg_s")
+    terms = flight.get("terms") or []
+    for i, term in enumerate(terms):
+        key = f"flight.terms[{i}]"
+        if not isinstance(term, DictConfig):
+            raise ConfigError(f"{key} must be a mapping {{axis, kind, amplitude_m, period_s, ...}}, got {term!r}")
+        node = OmegaConf.create({"t": term})
+        if term.get("axis") not in AXES:
+            raise ConfigError(f"{key}.axis={term.get('axis')!r} is unknown; use one of {list(AXES)}")
+        if term.get("kind") not in TERM_KINDS:
+            raise ConfigError(f"{key}.kind={term.get('kind')!r} is unknown; use one of {list(TERM_KINDS)}")
+        for name, rule in (("amplitude_m", {}), ("period_s", {"positive": True})):
+            try:
+                _number(node, f"t.{name}", **rule)
+            except ConfigError as error:
+                raise ConfigError(str(error).replace("t.", f"{key}.", 1)) from None
+        if term.get("phase_deg") is not None:
+            try:
+                _number(node, "t.phase_deg")
+            except ConfigError as error:
+                raise ConfigError(str(error).replace("t.", f"{key}.", 1)) from None
+        if term.kind == "dash":
+            try:
+                _number(node, "t.sharpness", positive=True)
+            except ConfigError as error:
+                raise ConfigError(str(error).replace("t.", f"{key}.", 1)) from None
+    return Trajectory.from_config(flight)
+
+
+def check_feasible(states: States, cfg: DictConfig, trajectory: Trajectory) -> None:
+    """A quadrotor can fly it: above the floor, within the tilt limit, with a defined heading."""
+    low = float(states.height.min())
+    if low < float(cfg.limits.min_height_m):
+        i = int(np.argmin(states.height))
+        raise ConfigError(f"flight.height_m / flight.terms: the flight comes down to {low:.3f} m above the floor at "
+                          f"t = {states.t[i]:.3f} s, below limits.min_height_m={cfg.limits.min_height_m}")
+    tilt = float(states.tilt_deg.max())
+    if tilt > float(cfg.limits.max_tilt_deg):
+        i = int(np.argmax(states.tilt_deg))
+        raise ConfigError(f"flight.terms: the required thrust tilts the body {tilt:.1f} deg at t = {states.t[i]:.3f} s, "
+                          f"beyond limits.max_tilt_deg={cfg.limits.max_tilt_deg} (accelerations too large)")
+    if trajectory.yaw_mode == "velocity":
+        speed = np.hypot(states.velocity[:, 0], states.velocity[:, 1])
+        if speed.min() < float(cfg.limits.min_speed_for_velocity_yaw_m_s):
+            i = int(np.argmin(speed))
+            raise ConfigError(
+                f"flight.yaw=velocity: the horizontal speed drops to {speed.min():.3f} m/s at t = {states.t[i]:.3f} s, "
+                f"below limits.min_speed_for_velocity_yaw_m_s={cfg.limits.min_speed_for_velocity_yaw_m_s} (the "
+                "heading is undefined there); use flight.yaw=constant")
+
+
+def camera_model(cfg: DictConfig, fmt: str) -> CameraModel:
+    """The rendered camera: the network's pinhole (``euroc``) or the UZH-FPV fisheye (``uzh_fpv``)."""
+    if fmt == "euroc":
+        for key in ("euroc.width", "euroc.height"):
+            _number(cfg, key, positive=True, integer=True)
+        for key in ("fx", "fy", "cx", "cy"):
+            _number(cfg, f"euroc.intrinsics.{key}")
+        try:
+            intr = Intrinsics(width=int(cfg.euroc.width), height=int(cfg.euroc.height), **cfg.euroc.intrinsics)
+        except (TypeError, ValueError) as error:
+            raise ConfigError(f"euroc.intrinsics / euroc.width / euroc.height: {error}") from None
+        return CameraModel(intr.width, intr.height, intr.fx, intr.fy, intr.cx, intr.cy, "none", ())
+    for key in ("uzh_fpv.width", "uzh_fpv.height"):
+        _number(cfg, key, positive=True, integer=True)
+    fu, fv, pu, pv = _vector(cfg, "uzh_fpv.intrinsics", 4)
+    k = _vector(cfg, "uzh_fpv.distortion_coeffs", 4)
+    _number(cfg, "uzh_fpv.timeshift_cam_imu")
+    try:
+        return CameraModel(int(cfg.uzh_fpv.width), int(cfg.uzh_fpv.height), float(fu), float(fv), float(pu),
+                           float(pv), "equidistant", tuple(float(c) for c in k))
+    except SequenceError as error:
+        raise ConfigError(f"uzh_fpv.intrinsics / uzh_fpv.width / uzh_fpv.height: {error}") from None
+
+
+def clock(start_ns: int, duration_s: float, rate_hz: float) -> np.ndarray:
+    """Sample times ``start + i / rate`` (integer ns) over ``[0, duration]``."""
+    count = int(np.floor(duration_s * rate_hz + 1e-9)) + 1
+    return start_ns + np.rint(np.arange(count) * (1e9 / rate_hz)).astype(np.int64)
+
+
+def validate(cfg: DictConfig, check_out: bool = True) -> Plan:
+    """Check a whole ``fly`` config (and that its trajectory is flyable); returns the run's :class:`Plan`.
+    ``check_out``: also require ``out`` to be empty or absent unless ``overwrite`` is set."""
+    try:
+        out = OmegaConf.select(cfg, "out", throw_on_missing=True)
+    except MissingMandatoryValue:
+        raise ConfigError("out must be set: out=DIR (the folder the flight is written to)") from None
+    if not out:
+        raise ConfigError("out must be set: out=DIR (the folder the flight is written to)")
+    fmt = _choice(cfg, "format", FORMATS)
+    camera_name = _choice(cfg, "camera", CAMERA_TILTS_DEG)
+    _number(cfg, "seed", integer=True, non_negative=True)
+    duration = _number(cfg, "duration_s", positive=True)
+    _number(cfg, "start_time_s", non_negative=True)
+    fps = _number(cfg, "camera_timing.fps", positive=True)
+    exposure = _number(cfg, "camera_timing.exposure_s", positive=True)
+    if exposure > 1.0 / fps + 1e-12:
+        raise ConfigError(f"camera_timing.exposure_s={exposure} exceeds the frame interval 1 / camera_timing.fps = "
+                          f"{1.0 / fps:.6f} s")
+    if exposure > duration:
+        raise ConfigError(f"duration_s={duration} is shorter than one exposure (camera_timing.exposure_s={exposure})")
+    renders = int(_number(cfg, "render.renders_per_exposure", positive=True, integer=True))
+    _choice(cfg, "render.renderer", RENDERERS)
+    ray = _number(cfg, "render.max_ray_angle_deg", positive=True)
+    if ray >= 90:
+        raise ConfigError(f"render.max_ray_angle_deg={ray} must be below 90 (rays at 90 deg never meet the floor)")
+    if cfg.render.background_grey is not None:
+        grey = _number(cfg, "render.background_grey", non_negative=True)
+        if grey > 255:
+            raise ConfigError(f"render.background_grey={grey} must lie in 0..255")
+    _number(cfg, "floor.px_per_m", positive=True)
+    if _number(cfg, "floor.tile_px", positive=True, integer=True) < 16:
+        raise ConfigError(f"floor.tile_px={cfg.floor.tile_px} must be at least 16")
+    _number(cfg, "floor.margin_m", non_negative=True)
+    if _number(cfg, "floor.max_px", positive=True, integer=True) < 64:
+        raise ConfigError(f"floor.max_px={cfg.floor.max_px} must be at least 64")
+    imu_rate = _number(cfg, "imu.rate_hz", positive=True)
+    for key in ("gyro_noise_density", "gyro_random_walk", "accel_noise_density", "accel_random_walk"):
+        _number(cfg, f"imu.{key}", non_negative=True)
+    _vector(cfg, "imu.gyro_bias", 3)
+    _vector(cfg, "imu.accel_bias", 3)
+    range_rate = _number(cfg, "range_finder.rate_hz", positive=True)
+    _number(cfg, "range_finder.noise_m", non_negative=True)
+    lever = _vector(cfg, "mount.lever_arm_m", 3)
+    _number(cfg, "limits.min_height_m", positive=True)
+    tilt = _number(cfg, "limits.max_tilt_deg", positive=True)
+    if tilt >= 90:
+        raise ConfigError(f"limits.max_tilt_deg={tilt} must be below 90")
+    _number(cfg, "limits.min_speed_for_velocity_yaw_m_s", non_negative=True)
+    camera = camera_model(cfg, fmt)
+    trajectory = validate_flight(cfg.get("flight"))
+
+    out = Path(str(out))
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"out={str(out)!r} exists and is not a folder")
+    if check_out and out.is_dir() and any(out.iterdir()) and not cfg.overwrite:
+        raise ConfigError(f"out={str(out)!r} is not empty; choose another folder or set overwrite=true")
+
+    start_ns = int(round(float(cfg.start_time_s) * 1e9))
+    imu_ns = clock(start_ns, duration, imu_rate)
+    count = int(np.floor((duration - exposure) * fps + 1e-9)) + 1
+    frame_ns = start_ns + np.rint((exposure / 2 + np.arange(count) / fps) * 1e9).astype(np.int64)
+    range_ns = clock(start_ns, duration, range_rate)
+    plan = Plan(cfg, out, fmt, camera_name, trajectory, cam_T_body(camera_name, lever), camera, imu_ns, frame_ns,
+                range_ns, start_ns, exposure, renders)
+    plan.states = trajectory.states(plan.relative(imu_ns))
+    check_feasible(plan.states, cfg, trajectory)
+    return plan

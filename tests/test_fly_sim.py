@@ -1,0 +1,300 @@
+"""Simulated flights (``python -m data_gen.fly``): written, read back by the project's own readers, and checked.
+
+Tiny flights (a second or less, 10 fps, few renders per exposure) keep these fast; the presets' speeds are
+checked over their full minute from the trajectory alone (no rendering).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from data_gen import fly
+from data_gen.config import ConfigError
+from data_gen.flights.camera import CAMERA_TILTS_DEG, cam_R_body
+from data_gen.flights.sensors import true_range
+from data_gen.flights.settings import validate_flight
+from data_gen.flights.trajectory import GRAVITY
+from posenet_lab.configs import compose
+from posenet_lab.geometry import (
+    Intrinsics,
+    homography_from_rtn,
+    pixel_homography,
+    relative_pose,
+    rotation_to_euler,
+    warp_by_homography,
+)
+from posenet_lab.sequences import open_sequence
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER_FLIGHTS = {"flight1": (0.3, 1.3), "flight2": (0.6, 2.5), "flight3": (1.2, 3.2), "flight4": (1.4, 3.9)}
+PRESETS = ["hover", "figure8", "shuttle", *PAPER_FLIGHTS]
+TINY = ["duration_s=1.0", "camera_timing.fps=10", "render.renders_per_exposure=4", "progress=false",
+        "floor.tile_px=128"]
+
+
+def tiny_cfg(out: Path, *overrides: str):
+    return compose("fly", [f"out={out}", *TINY, *overrides])
+
+
+def file_digests(root: Path) -> dict[str, str]:
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+# --------------------------------------------------------------------------------------------- trajectory
+
+
+@pytest.mark.parametrize("preset", list(PAPER_FLIGHTS))
+def test_presets_match_the_papers_distance_scaled_speeds(preset):
+    """Mean / max |v|/h over the full minute, from the trajectory alone, within 10 % of the paper's table."""
+    cfg = compose("fly", [f"flight={preset}", "out=unused"])
+    trajectory = validate_flight(cfg.flight)
+    t = np.arange(0.0, float(cfg.duration_s), 1.0 / float(cfg.imu.rate_hz))
+    position, velocity, _ = trajectory.kinematics(t)
+    ratio = np.linalg.norm(velocity, axis=1) / -position[:, 2]
+    mean, peak = PAPER_FLIGHTS[preset]
+    assert ratio.mean() == pytest.approx(mean, rel=0.10)
+    assert ratio.max() == pytest.approx(peak, rel=0.10)
+    assert 1.0 <= (-position[:, 2]).min() and (-position[:, 2]).max() <= 3.0  # heights of 1-3 m
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_every_preset_is_flyable(preset, tmp_path):
+    """Height, tilt and heading checks pass over the full minute (at a coarser rate to stay quick)."""
+    sim = fly.simulate(compose("fly", [f"flight={preset}", f"out={tmp_path / 'x'}", "imu.rate_hz=25",
+                                       "range_finder.rate_hz=5"]))
+    assert sim.plan.states.tilt_deg.max() < 45 and sim.plan.states.height.min() > 0.5
+    assert len(sim.plan.frame_ns) == 1800 and not (tmp_path / "x").exists()  # one minute at 30 fps, nothing written
+
+
+def test_attitude_rates_and_specific_force_agree_with_the_motion(tmp_path):
+    cfg = compose("fly", ["flight=figure8", f"out={tmp_path}", "duration_s=2", "imu.rate_hz=100"])
+    plan = fly.simulate(cfg).plan
+    s = plan.states
+    # Thrust along the body's up axis: the specific force has no body x / y component.
+    np.testing.assert_allclose(s.specific_force[:, :2], 0.0, atol=1e-9)
+    thrust = s.acceleration - np.array([0.0, 0.0, GRAVITY])
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", s.world_R_body, s.specific_force), thrust, atol=1e-9)
+    # Yaw along the horizontal velocity (flight.yaw=velocity): the body's Z-Y-X yaw.
+    euler = rotation_to_euler(torch.as_tensor(s.world_R_body.transpose(0, 2, 1))).numpy()
+    heading = np.arctan2(s.velocity[:, 1], s.velocity[:, 0])
+    np.testing.assert_allclose(np.angle(np.exp(1j * (euler[:, 2] - heading))), 0.0, atol=1e-9)
+    # Body rates: the attitude's derivative (central differences of the rotation).
+    dt = 1e-5
+    ahead = plan.trajectory.states(s.t + dt).world_R_body
+    behind = plan.trajectory.states(s.t - dt).world_R_body
+    skew = np.einsum("nji,njk->nik", s.world_R_body, (ahead - behind) / (2 * dt))
+    rates = np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1)
+    np.testing.assert_allclose(rates, s.body_rates, atol=1e-7)
+    assert np.abs(s.body_rates).max() > 0.3  # the check is not vacuous
+    # Velocity is the position's derivative.
+    p = plan.trajectory.positions
+    np.testing.assert_allclose((p(s.t + dt) - p(s.t - dt)) / (2 * dt), s.velocity, atol=1e-8)
+
+
+def test_imu_at_rest_reads_minus_g_along_body_down_plus_noise(tmp_path):
+    still = ["flight=hover", "flight.terms=[]", f"out={tmp_path}", "duration_s=20", "flight.yaw_deg=30"]
+    exact = fly.simulate(compose("fly", [*still, "imu.gyro_noise_density=0", "imu.gyro_random_walk=0",
+                                         "imu.accel_noise_density=0", "imu.accel_random_walk=0"]))
+    np.testing.assert_allclose(exact.imu.accel, np.tile([0.0, 0.0, -GRAVITY], (len(exact.imu.accel), 1)),
+                               atol=1e-12)
+    np.testing.assert_allclose(exact.imu.gyro, 0.0, atol=1e-12)
+    cfg = compose("fly", still)
+    noisy = fly.simulate(cfg)
+    rate = float(cfg.imu.rate_hz)
+    accel_sigma = float(cfg.imu.accel_noise_density) * np.sqrt(rate)
+    gyro_sigma = float(cfg.imu.gyro_noise_density) * np.sqrt(rate)
+    residual = noisy.imu.accel - noisy.imu.accel_bias - [0.0, 0.0, -GRAVITY]
+    np.testing.assert_allclose(residual.std(axis=0), accel_sigma, rtol=0.05)
+    np.testing.assert_allclose((noisy.imu.gyro - noisy.imu.gyro_bias).std(axis=0), gyro_sigma, rtol=0.05)
+    np.testing.assert_allclose(noisy.imu.accel.mean(axis=0), [0.0, 0.0, -GRAVITY], atol=0.05)
+    # The biases random-walk from their initial values with Kalibr's sqrt(t) growth (loose: one sample path).
+    drift = noisy.imu.accel_bias[-1] - noisy.imu.accel_bias[0]
+    assert np.all(np.abs(drift) < 5 * float(cfg.imu.accel_random_walk) * np.sqrt(20.0))
+    assert np.any(drift != 0)
+    # The range finder at rest reads the height along the body's down axis.
+    np.testing.assert_allclose(noisy.range_m.mean(), 1.0, atol=3 * float(cfg.range_finder.noise_m))
+
+
+# --------------------------------------------------------------------------------------------- settings
+
+
+@pytest.mark.parametrize(
+    ("override", "setting"),
+    [
+        ("format=kitti", "format"),
+        ("seed=-1", "seed"),
+        ("camera=sideways", "camera"),
+        ("camera_timing.exposure_s=0.2", "camera_timing.exposure_s"),
+        ("render.renders_per_exposure=0", "render.renders_per_exposure"),
+        ("render.renderer=vulkan", "render.renderer"),
+        ("imu.gyro_noise_density=-1", "imu.gyro_noise_density"),
+        ("imu.rate_hz=0", "imu.rate_hz"),
+        ("range_finder.noise_m=-0.1", "range_finder.noise_m"),
+        ("mount.lever_arm_m=[0,0]", "mount.lever_arm_m"),
+        ("flight.yaw=sideways", "flight.yaw"),
+        ("flight.terms.0.period_s=0", "flight.terms[0].period_s"),
+        ("flight.terms.0.axis=w", "flight.terms[0].axis"),
+        ("flight.height_m=0.1", "limits.min_height_m"),
+        ("flight=shuttle flight.yaw=velocity duration_s=10", "flight.yaw=velocity"),
+        ("flight=figure8 flight.terms.0.period_s=2", "limits.max_tilt_deg"),
+        ("format=uzh_fpv uzh_fpv.distortion_coeffs=[0.1]", "uzh_fpv.distortion_coeffs"),
+        ("format=euroc camera=tilted45 flight=figure8", "render.max_ray_angle_deg"),
+    ],
+)
+def test_bad_settings_fail_before_any_work_naming_the_setting(tmp_path, override, setting):
+    out = tmp_path / "flight"
+    cfg = tiny_cfg(out, *override.split())
+    with pytest.raises(ConfigError, match=setting.replace(".", r"\.").replace("[", r"\[").replace("]", r"\]")):
+        fly.fly(cfg)
+    assert not out.exists()
+
+
+def test_an_existing_flight_is_not_overwritten_by_default(tmp_path):
+    (tmp_path / "keep.txt").write_text("x")
+    with pytest.raises(ConfigError, match="overwrite=true"):
+        fly.fly(tiny_cfg(tmp_path))
+    with pytest.raises(ConfigError, match="out must be set"):
+        fly.fly(compose("fly", TINY))
+
+
+# --------------------------------------------------------------------------------------------- round trips
+
+
+def photometric_errors(image1: np.ndarray, image2: np.ndarray, pose1: np.ndarray, pose2: np.ndarray, K,
+                       mask1: np.ndarray | None = None, mask2: np.ndarray | None = None) -> tuple[float, float]:
+    """Mean |I1 - warped I2| (images in [0, 1]) after warping image 2 into camera 1 with the ground-truth plane
+    homography, and after the rotation alone (derotated); both over the pixels valid in both warps."""
+    R, t, n = relative_pose(torch.as_tensor(pose1[None]), torch.as_tensor(pose2[None]))
+    K = torch.as_tensor(K, dtype=torch.float64)
+    img1 = torch.as_tensor(image1, dtype=torch.float64)[None, None] / 255.0
+    img2 = torch.as_tensor(image2, dtype=torch.float64)[None, None] / 255.0
+    src = img2 if mask2 is None else torch.cat([img2, torch.as_tensor(mask2, dtype=torch.float64)[None, None]], 1)
+    warped = {}
+    for name, translation in (("full", t), ("derotated", torch.zeros_like(t))):
+        H = pixel_homography(homography_from_rtn(R, translation, n), K)
+        out, valid = warp_by_homography(src, H)
+        if mask2 is not None:
+            valid = valid * (out[:, 1:] > 0.999)
+        warped[name] = (out[:, :1], valid)
+    valid = warped["full"][1] * warped["derotated"][1]
+    if mask1 is not None:
+        valid = valid * torch.as_tensor(mask1, dtype=torch.float64)[None, None]
+    assert valid.mean() > 0.3, "too few pixels seen by both frames"
+    return tuple(float(((img1 - warped[k][0]).abs() * valid).sum() / valid.sum()) for k in ("full", "derotated"))
+
+
+def pose_rows(sequence, t: np.ndarray) -> np.ndarray:
+    cam_R_world, centres = sequence.camera_poses(t)
+    return np.concatenate([rotation_to_euler(torch.as_tensor(cam_R_world)).numpy(), centres], axis=1)
+
+
+def check_ground_truth(sequence, plan, velocity_atol: float) -> None:
+    truth, s = sequence.ground_truth, plan.states
+    np.testing.assert_array_equal(truth.t, plan.imu_ns * 1e-9)
+    np.testing.assert_allclose(truth.position, s.position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(truth.world_R_imu, s.world_R_body, rtol=0, atol=1e-12)
+    inner = slice(20, -20)
+    np.testing.assert_allclose(truth.velocity[inner], s.velocity[inner], rtol=0, atol=velocity_atol)
+    np.testing.assert_allclose(sequence.cam_T_imu, plan.cam_T_imu, rtol=0, atol=1e-12)
+
+
+def test_euroc_down_camera_flight_reads_back_and_its_homography_explains_the_frames(tmp_path):
+    out = tmp_path / "sim_euroc"
+    cfg = tiny_cfg(out, "flight=figure8", "format=euroc", "camera=down", "seed=3")
+    summary = fly.fly(cfg)
+    sim = fly.simulate(cfg, check_out=False)  # what was simulated (the same seed: the same readings)
+    plan = sim.plan
+    sequence = open_sequence(out)
+    assert sequence.format == "euroc" and summary["frames"] == len(sequence.frames) == 10
+    assert (sequence.camera.width, sequence.camera.height) == (320, 224)
+    assert (sequence.camera.fx, sequence.camera.cx, sequence.camera.cy) == (159.5, 159.5, 111.5)
+    np.testing.assert_array_equal(sequence.frames.t, plan.frame_ns * 1e-9)
+    check_ground_truth(sequence, plan, velocity_atol=1e-12)  # EuRoC stores the velocity: exact
+    np.testing.assert_array_equal(sequence.imu.gyro, sim.imu.gyro)
+    np.testing.assert_array_equal(sequence.imu.accel, sim.imu.accel)
+    ranges = np.loadtxt(out / "mav0" / "range0" / "data.csv", delimiter=",", comments="#")
+    np.testing.assert_array_equal(ranges[:, 1], sim.range_m)
+    np.testing.assert_array_equal(sequence.range_finder.distance, sim.range_m)  # read back by the reader
+    np.testing.assert_array_equal(sequence.range_finder.t, plan.range_ns * 1e-9)
+    range_states = plan.trajectory.states(plan.relative(plan.range_ns))
+    assert np.abs(ranges[:, 1] - true_range(range_states)).max() < 5 * float(cfg.range_finder.noise_m)
+    gt = np.loadtxt(out / "mav0" / "state_groundtruth_estimate0" / "data.csv", delimiter=",", comments="#")
+    np.testing.assert_array_equal(gt[:, 11:14], sim.imu.gyro_bias)
+
+    # The down camera's optical axis is the body's down axis.
+    np.testing.assert_allclose(sequence.cam_R_imu[2], [0.0, 0.0, 1.0], atol=1e-15)
+    K = Intrinsics().matrix().numpy()
+    ratios = []
+    for k in range(len(sequence.frames) - 1):
+        t = sequence.frames.t[k : k + 2]
+        poses = pose_rows(sequence, t)
+        full, derotated = photometric_errors(sequence.frames[k], sequence.frames[k + 1], poses[0], poses[1], K)
+        ratios.append(full / derotated)
+    print(f"euroc down: photometric error ratio (homography / derotated) mean {np.mean(ratios):.3f} "
+          f"max {np.max(ratios):.3f}")
+    assert max(ratios) < 0.2
+
+
+def test_uzh_fpv_tilted_fisheye_flight_reads_back_and_undistorts_to_the_network_camera(tmp_path):
+    from posenet_lab.sequences.undistort import Resampler
+
+    out = tmp_path / "indoor_45_sim"
+    overrides = ["flight=flight3", "format=uzh_fpv", "camera=tilted45", "duration_s=0.6"]
+    cfg = tiny_cfg(out, *overrides)
+    fly.fly(cfg)
+    sim = fly.simulate(cfg, check_out=False)
+    plan = sim.plan
+    sequence = open_sequence(out)
+    camera = sequence.camera
+    assert sequence.format == "uzh_fpv" and camera.distortion == "equidistant"
+    assert (camera.width, camera.height) == (640, 480) and camera.fx == 275.46015578667294
+    assert camera.coefficients == (-6.545154718304953e-06, -0.010379525898159981, 0.014935312423953146,
+                                   -0.005639061406567785)
+    assert sequence.timeshift_cam_imu == -0.01484888826656275
+    np.testing.assert_allclose(sequence.frames.t, plan.frame_ns * 1e-9, rtol=0, atol=1e-12)
+    # UZH-FPV has no velocity column: the reader differentiates and smooths the positions.
+    check_ground_truth(sequence, plan, velocity_atol=0.02)
+    np.testing.assert_allclose(sequence.imu.gyro, sim.imu.gyro, rtol=0, atol=1e-15)  # FLU in the file, FRD back
+    np.testing.assert_allclose(sequence.imu.accel, sim.imu.accel, rtol=0, atol=1e-13)
+    # The camera looks 45 deg forward of the body's down axis.
+    optical_axis = sequence.cam_R_imu[2]
+    assert np.degrees(np.arccos(optical_axis[2])) == pytest.approx(CAMERA_TILTS_DEG["tilted45"])
+    assert optical_axis[0] > 0
+    np.testing.assert_allclose(sequence.cam_R_imu, cam_R_body("tilted45"), atol=1e-15)
+
+    target = Intrinsics()
+    resampler = Resampler(camera, target)
+    mask = resampler.valid_mask().astype(np.float64)
+    K = target.matrix().numpy()
+    ratios = []
+    for k in range(len(sequence.frames) - 1):
+        poses = pose_rows(sequence, sequence.frames.t[k : k + 2])
+        image1, image2 = resampler(sequence.frames[k]), resampler(sequence.frames[k + 1])
+        full, derotated = photometric_errors(image1, image2, poses[0], poses[1], K, mask, mask)
+        ratios.append(full / derotated)
+    print(f"uzh_fpv tilted45: photometric error ratio (homography / derotated) mean {np.mean(ratios):.3f} "
+          f"max {np.max(ratios):.3f}")
+    assert max(ratios) < 0.2
+
+
+def test_same_command_same_bytes(tmp_path):
+    """The command line writes byte for byte what an in-process run with the same settings writes."""
+    out = tmp_path / "run"
+    args = ["flight=shuttle", "format=uzh_fpv", "camera=down", "seed=7", "duration_s=0.25", "camera_timing.fps=10",
+            "render.renders_per_exposure=2", "progress=false", "floor.tile_px=128"]
+    fly.fly(compose("fly", [f"out={out}", *args]))
+    first = file_digests(out)
+    assert "provenance.yaml" in first and "left_images.txt" in first
+    result = subprocess.run([sys.executable, "-m", "data_gen.fly", f"out={out}", "overwrite=true", *args,
+                             f"hydra.run.dir={tmp_path / 'hydra'}"], cwd=REPO,
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert file_digests(out) == first  # run settings (out, overwrite, progress) are not part of the provenance
