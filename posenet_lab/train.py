@@ -20,7 +20,7 @@ from lightning.pytorch.callbacks import ModelCheckpoint
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import compose
-from posenet_lab.runs import export_network, is_run, load_checkpoint, network_state, write_config
+from posenet_lab.runs import CONFIG_FILE, export_network, load_checkpoint, network_state, write_config
 from posenet_lab.training import PoseNetModule
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
@@ -87,7 +87,8 @@ def check_run_dir_is_free(run_dir: Path, ckpt_path: str | None) -> None:
 
     if getattr(rank_zero_only, "rank", 0) != 0:
         return
-    holds_run = is_run(run_dir) or any((run_dir / "checkpoints").glob("*.ckpt"))
+    # Hydra has written RUN_DIR/.hydra/ by now: the run's own config.yaml and checkpoints are what tell.
+    holds_run = (run_dir / CONFIG_FILE).exists() or any((run_dir / "checkpoints").glob("*.ckpt"))
     if not holds_run:
         return
     if ckpt_path is not None and Path(ckpt_path).resolve().is_relative_to(run_dir.resolve()):

@@ -252,3 +252,15 @@ def test_a_folder_that_holds_a_run_is_not_trained_into_again(tmp_path, tiny_data
     resumed = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", f"ckpt_path={run / 'checkpoints' / 'last.ckpt'}",
                              *short("trainer.max_epochs=2", "export=false", "test=false")))
     assert resumed["global_step"] == 4
+
+
+def test_the_command_line_trains_into_the_folder_hydra_prepared(tmp_path, tiny_data):
+    """Hydra writes RUN_DIR/.hydra before train() runs: that alone must not count as an earlier run."""
+    result = run_train("model=table1_row8", "debug=fdr", f"data.root={tiny_data}",
+                       f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2",
+                       "data.num_workers=0", "callbacks=no_progress", "logger=csv", "trainer.enable_progress_bar=false",
+                       f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert (tmp_path / "run" / "config.yaml").exists() and (tmp_path / "run" / ".hydra" / "config.yaml").exists()
+    again = run_train("model=table1_row8", "debug=fdr", f"data.root={tiny_data}", f"hydra.run.dir={tmp_path / 'run'}")
+    assert again.returncode != 0 and "already holds a run" in again.stderr
