@@ -3,7 +3,7 @@
 Block config keys (``conf/model/*.yaml``, one entry of ``blocks``):
 
 - ``kind``: a registered block kind (:data:`~posenet_lab.models.bodies.BODIES`, one module per kind in
-  :mod:`posenet_lab.models.bodies`, e.g. ``conv``, ``dense``, ``residual``, ``separable``); default ``conv``.
+  :mod:`posenet_lab.models.bodies`, e.g. ``conv``, ``dense``, ``residual``); default ``conv``.
   The kind's body declares its settings (its constructor's parameters, e.g. ``channels``, ``kernels``,
   ``strides`` for ``conv``) and its default ``activation``.
 - ``head``: a registered head (:data:`~posenet_lab.models.heads.HEADS`): ``fc`` (flatten + fully connected,
