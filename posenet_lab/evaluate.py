@@ -181,9 +181,11 @@ def evaluate(cfg: DictConfig) -> dict:
     np.savez_compressed(out / "predictions.npz", **arrays)
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")
-    if run_dir is not None and Run(run_dir).tensorboard_dir.exists():  # side effects after the results
+    # Side effects after the results. With out= given, nothing is written into the run folder (it may be read-only).
+    tensorboard = (out / "tensorboard") if cfg.out else (Run(run_dir).tensorboard_dir if run_dir else None)
+    if run_dir is not None and (cfg.out or tensorboard.exists()):
         try:
-            log_to_tensorboard(Run(run_dir), name, results, list(methods))
+            log_to_tensorboard(Run(run_dir), name, results, list(methods), tensorboard)
         except OSError as error:
             log.warning("the evaluation is in %s, but not in the run's TensorBoard (%s)", out, error)
     print(f"EVAL_DIR {out}")
@@ -198,9 +200,10 @@ def evaluate(cfg: DictConfig) -> dict:
 TENSORBOARD_KEYS = ("epe_std", "epe_median_abs")
 
 
-def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[str]) -> None:
+def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[str], log_dir: Path) -> None:
     """The evaluation beside the run's training curves (``tensorboard --logdir RUN_DIR``), in
-    ``RUN_DIR/tensorboard/eval_<data set>``: one HParams row (the run's settings and the evaluation's, with the
+    ``<log_dir>/eval_<data set>`` (``RUN_DIR/tensorboard``; ``OUT/tensorboard`` with ``out=``): one HParams row
+    (the run's settings and the evaluation's, with the
     network's numbers as columns), the network's numbers as scalars at the run's last step, and every method's
     numbers as one Markdown table (TEXT tab) rather than a chart per number."""
     from torch.utils.tensorboard import SummaryWriter
@@ -223,7 +226,7 @@ def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[st
         rows.append(f"| {method} | {m['inlier_rate']:.4f} | {m['failure_rate']:.4f} | "
                     f"{', '.join(f'{v:.3e}' for v in m['epe_std'])} | "
                     f"{', '.join(f'{v:.3e}' for v in m['epe_median_abs'])} |")
-    with SummaryWriter(str(run.tensorboard_dir / f"eval_{data_name}")) as writer:
+    with SummaryWriter(str(log_dir / f"eval_{data_name}")) as writer:
         for tag, value in scalars.items():
             writer.add_scalar(tag, value, step)
         writer.add_text(f"eval/{data_name}", "\n".join(rows), step)

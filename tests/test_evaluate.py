@@ -155,6 +155,16 @@ def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend
     assert predictions["t_network"].shape == (24, 3) and predictions["t_orb"].shape == (24, 3)
 
 
+def test_with_out_given_nothing_is_written_into_the_run(trained_run, sharp_and_blurry, tmp_path):
+    sharp, _ = sharp_and_blurry
+    before = sorted(p.relative_to(trained_run) for p in trained_run.rglob("*"))
+    evaluate(eval_cfg(f"run={trained_run}", f"data.root={sharp}", f"out={tmp_path / 'elsewhere'}", "plots=false",
+                      "data.limit=8"))
+    assert sorted(p.relative_to(trained_run) for p in trained_run.rglob("*")) == before
+    assert (tmp_path / "elsewhere" / "metrics.json").exists()
+    assert list((tmp_path / "elsewhere" / "tensorboard").rglob("events.out.tfevents.*"))
+
+
 def test_evaluation_errors_name_the_problem(trained_run, sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
     empty = tmp_path / "empty_run"
