@@ -203,9 +203,9 @@ TENSORBOARD_KEYS = ("epe_std", "epe_median_abs")
 def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[str], log_dir: Path) -> None:
     """The evaluation beside the run's training curves (``tensorboard --logdir RUN_DIR``), in
     ``<log_dir>/eval_<data set>`` (``RUN_DIR/tensorboard``; ``OUT/tensorboard`` with ``out=``): one HParams row
-    (the run's settings and the evaluation's, with the
-    network's numbers as columns), the network's numbers as scalars at the run's last step, and every method's
-    numbers as one Markdown table (TEXT tab) rather than a chart per number."""
+    (the run's settings and the evaluation's, with the network's numbers as columns), the network's numbers as
+    scalars at the run's last step, and every method's numbers as one Markdown table (TEXT tab) rather than a chart
+    per number."""
     from torch.utils.tensorboard import SummaryWriter
     from torch.utils.tensorboard.summary import hparams as hparams_summary
 
