@@ -7,7 +7,7 @@ sequence: ???            # a flight: a EuRoC / UZH-FPV folder or a ROS bag (pose
 sequence_format: auto    # auto | euroc | uzh_fpv | rosbag | ...
 sequence_settings: {}    # the reader's settings, e.g. {calibration: PATH, floor_z: 0.0, max_imu_gap_s: 0.05}
 attitude: madgwick       # madgwick (ahrs, IMU only) | truth (the ground truth's orientation)
-attitude_settings: {}    # madgwick: {gain: 0.033, init: accelerometer|truth|level, gyro_bias: none|rest|[x,y,z]}
+attitude_settings: {}    # madgwick: {gain: 0.0005, init: accelerometer|truth|level, gyro_bias: none|rest|[x,y,z]}
 prior: zero              # zero | previous (the last prediction, carried to the new pair) | truth
 baselines: []            # feature baselines on the same undistorted frames: sift, orb, fast, fast_klt
 equalize: false          # histogram-equalise the frames for the baselines (the paper's "SIFT eq.")

@@ -49,7 +49,8 @@ def sequence_from_imu(t, world_R_imu, gyro, accel) -> Sequence:
 def test_madgwick_follows_the_tilt_of_a_rocking_drone():
     t, world_R_imu, gyro, accel = wobbling_hover()
     sequence = sequence_from_imu(t, world_R_imu, gyro + [0.01, -0.02, 0.005], accel)  # with a gyro bias
-    estimate = build_attitude("madgwick", {"init": "accelerometer"}).estimate(sequence)
+    # Hovering, the accelerometer sees gravity alone: a high gain corrects the bias quickly.
+    estimate = build_attitude("madgwick", {"init": "accelerometer", "gain": 0.033}).estimate(sequence)
     error = tilt_error_deg(estimate.world_R_imu, world_R_imu)
     assert np.sqrt(np.mean(error[200:] ** 2)) < 1.0  # degrees, after the first second
     # With (almost) no accelerometer correction the gyro bias makes the tilt drift.

@@ -61,7 +61,9 @@ class MadgwickAttitude:
     """Madgwick's filter through ``ahrs.filters.Madgwick.updateIMU``, one IMU sample at a time.
 
     Args:
-        gain: the filter's beta (ahrs's default for IMUs, 0.033; the paper's published flight code used 0.0005).
+        gain: the filter's beta. Default 0.0005, the paper's published flight code's: in flight the accelerometer
+            also measures the drone's acceleration, and on the simulated flights flight1..4 this gain gives a tilt
+            RMS error of 0.19-0.65° against 2.4-4.8° with ahrs's default 0.033 (which suits slow motion).
         init: ``accelerometer`` (roll and pitch from the first samples' gravity, yaw 0), ``truth`` (the ground
             truth's first orientation) or ``level``.
         gyro_bias: ``none``, ``rest`` (the mean gyro over the first ``rest_s`` seconds, for flights that start at
@@ -69,7 +71,7 @@ class MadgwickAttitude:
         rest_s: see ``gyro_bias`` and ``init=accelerometer``.
     """
 
-    def __init__(self, gain: float = 0.033, init: str = "accelerometer", gyro_bias="none",
+    def __init__(self, gain: float = 0.0005, init: str = "accelerometer", gyro_bias="none",
                  rest_s: float = 0.5) -> None:
         if init not in ("accelerometer", "truth", "level"):
             raise ValueError(f"attitude_settings.init={init!r} must be accelerometer, truth or level")
