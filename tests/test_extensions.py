@@ -315,3 +315,21 @@ def test_module_names_no_model_type_or_loss():
         assert word not in source, word
     data = PoseNetModule.training_batch({"img1": torch.zeros(1), "img2": torch.zeros(1), "homo8": torch.ones(1, 8)})
     assert not homo8_translation(data.pose_input).any() and homo8_attitude(data.pose_input).all()
+
+
+def test_ssim_loss_gains_nothing_by_warping_image_2_out_of_view():
+    """The degenerate minimum of a masked mean: a stage whose warp is invalid everywhere must score the error the
+    pair had before the cascade, not zero; a stage that aligns the pair scores less than that."""
+    generator = torch.Generator().manual_seed(0)
+    img1 = torch.rand(2, 1, 24, 40, generator=generator)
+    derotated = torch.rand(2, 1, 24, 40, generator=generator)
+    ones = torch.ones_like(img1)
+    out = CascadeOutput(t_cam2=[torch.zeros(2, 3), torch.zeros(2, 3)])
+    out.add_warp(derotated, ones)                      # before the cascade
+    out.add_warp(torch.zeros_like(img1), torch.zeros_like(img1))   # stage 1: everything out of view
+    out.add_warp(img1.clone(), ones)                   # stage 2: aligned
+    batch = TrainingBatch(img1, derotated, torch.zeros(2, 8), torch.zeros(2, 8))
+    out_of_view, aligned = PhotometricSSIMLoss(weights=[0.5, 0.5]).stage_losses(batch, out)
+    before = ssim_l1(img1, derotated, ones)
+    torch.testing.assert_close(out_of_view, before)
+    assert float(aligned) < 1e-6 < float(before)

@@ -1,9 +1,15 @@
 """Self-supervised SSIM + L1 photometric loss (the Monodepth2 form), with ``kornia.losses.ssim_loss``.
 
 Per pixel ``alpha_ssim * (1 - SSIM) / 2 + (1 - alpha_ssim) * |img2_warped - img1|`` (Godard et al., "Digging
-Into Self-Supervised Monocular Depth Estimation", ICCV 2019: alpha 0.85, 3 x 3 windows), averaged over the
-pixels whose whole SSIM window sampled inside image 2. SSIM compares local structure, so it is less sensitive
-than the paper's Charbonnier to brightness and contrast differences between the two frames (real cameras).
+Into Self-Supervised Monocular Depth Estimation", ICCV 2019: alpha 0.85, 3 x 3 windows). SSIM compares local
+structure, so it is less sensitive than the paper's Charbonnier to brightness and contrast differences between
+the two frames (real cameras).
+
+Pixels that a stage's warp samples outside image 2 must not make the loss smaller: otherwise a translation that
+pushes the whole image out of view scores zero (a degenerate minimum a masked mean has, and that a quickstart
+run with this loss found within one epoch). Such a pixel keeps the error it had before the cascade (image 2
+derotated, ``img2_warped[0]``), and every stage's mean is over the same pixels: those valid before the cascade
+or after the stage. A pixel's error counts where its whole SSIM window is valid (an eroded mask).
 """
 
 from __future__ import annotations
@@ -17,16 +23,32 @@ from posenet_lab.models import CascadeOutput
 from .base import Loss, TrainingBatch
 
 
-def ssim_l1(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
-            window_size: int = 3) -> Tensor:
-    """Mean SSIM + L1 error over the valid pixels of the batch (a scalar); shapes ``(B, 1, H, W)``."""
+def ssim_l1_map(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
+                window_size: int = 3) -> tuple[Tensor, Tensor]:
+    """Per-pixel SSIM + L1 error ``(B, 1, H, W)`` and the mask of pixels whose SSIM window is wholly valid."""
     from kornia.losses import ssim_loss  # imported here: only runs that use this loss pay for it
 
     dssim = ssim_loss(img1, img2_warped, window_size, max_val=1.0, reduction="none")
     error = alpha_ssim * dssim + (1 - alpha_ssim) * (img2_warped - img1).abs()
-    # Keep the pixels whose SSIM window lies wholly inside the valid region (an erosion of the mask).
     inside = -F.max_pool2d(-valid.to(error.dtype), window_size, stride=1, padding=window_size // 2)
-    return torch.dot(error.flatten(), inside.flatten()) / inside.sum().clamp_min(1.0)
+    return error, inside
+
+
+def ssim_l1(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
+            window_size: int = 3, fallback: tuple[Tensor, Tensor] | None = None) -> Tensor:
+    """Mean SSIM + L1 error of the batch (a scalar); shapes ``(B, 1, H, W)``.
+
+    ``fallback``: ``(error, inside)`` of a reference warp (:func:`ssim_l1_map` before the cascade). Where this warp
+    is invalid a pixel keeps the reference's error, and the mean runs over the pixels valid in either; without
+    it the mean runs over this warp's valid pixels alone.
+    """
+    error, inside = ssim_l1_map(img1, img2_warped, valid, alpha_ssim, window_size)
+    if fallback is None:
+        return torch.dot(error.flatten(), inside.flatten()) / inside.sum().clamp_min(1.0)
+    error0, inside0 = fallback
+    combined = error * inside + error0.detach() * inside0 * (1 - inside)
+    counted = torch.maximum(inside, inside0)
+    return combined.sum() / counted.sum().clamp_min(1.0)
 
 
 class PhotometricSSIMLoss(Loss):
@@ -51,5 +73,7 @@ class PhotometricSSIMLoss(Loss):
         self.alpha_ssim, self.window_size = float(alpha_ssim), int(window_size)
 
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
-        return [ssim_l1(batch.img1, w, v, self.alpha_ssim, self.window_size)
+        with torch.no_grad():
+            before = ssim_l1_map(batch.img1, out.img2_warped[0], out.valid[0], self.alpha_ssim, self.window_size)
+        return [ssim_l1(batch.img1, w, v, self.alpha_ssim, self.window_size, fallback=before)
                 for w, v in zip(out.img2_warped[1:], out.valid[1:])]
