@@ -34,6 +34,8 @@ benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.data_gen
 	$(BIN)/python -m benchmarks.models
 	$(BIN)/python -m benchmarks.evaluate
+	$(BIN)/python -m benchmarks.warp
+	$(BIN)/python -m benchmarks.fly
 
 clean:
 	rm -rf $(VENV) outputs .pytest_cache
