@@ -48,9 +48,9 @@ def network_method(run_dir: Path, cfg: DictConfig, workdir: Path):
 
 
 def baseline_method(name: str, cfg: DictConfig):
-    baseline = FeatureBaseline(name, bool(cfg.equalize), int(cfg.max_matches), float(cfg.ransac.threshold_px),
+    # equalize=False: the runner equalises each frame once for every baseline (cfg.equalize).
+    baseline = FeatureBaseline(name, False, int(cfg.max_matches), float(cfg.ransac.threshold_px),
                                int(cfg.ransac.iterations), int(cfg.seed))
-    baseline.equalize = False  # the runner equalises once for every baseline
 
     def method(img1, img2, pair_u8, pose, K):
         estimate = baseline.estimate(pair_u8[0], pair_u8[1], pose[0].double().numpy(), K)

@@ -12,7 +12,8 @@ from scipy.spatial.transform import Rotation
 
 from posenet_lab.configs import compose
 from posenet_lab.flight import ATTITUDE_SOURCES, build_attitude, run_flight, tilt_error_deg
-from posenet_lab.flight.attitude import AttitudeEstimate, interpolate_rotations
+from posenet_lab.flight.attitude import AttitudeEstimate
+from posenet_lab.geometry.frames import interpolate_rotations
 from posenet_lab.flight.run import flight_metrics
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence

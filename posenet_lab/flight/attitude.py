@@ -13,25 +13,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from posenet_lab.geometry.frames import NED_R_ZUP, quaternion_to_rotation, rotation_to_quaternion
+from posenet_lab.geometry.frames import NED_R_ZUP, interpolate_rotations, quaternion_to_rotation, rotation_to_quaternion
 from posenet_lab.registry import Registry
 from posenet_lab.sequences import Sequence, SequenceError
 
 ATTITUDE_SOURCES: Registry = Registry("attitude source", setting="attitude")
 
 
-def interpolate_rotations(t_samples: np.ndarray, rotations: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Rotations ``(N, 3, 3)`` at times ``t`` from samples ``(M, 3, 3)`` at ``t_samples``: the linear blend of the
-    two neighbours, projected back onto the rotations (exact at the samples; fine at IMU rates)."""
-    t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+def check_covered(t_samples: np.ndarray, t: np.ndarray) -> None:
     if t.min() < t_samples[0] or t.max() > t_samples[-1]:
         raise SequenceError(f"times {t.min():.6f}..{t.max():.6f} s lie outside the attitude estimate "
                             f"({t_samples[0]:.6f}..{t_samples[-1]:.6f} s): the IMU does not cover the frames")
-    hi = np.clip(np.searchsorted(t_samples, t, side="right"), 1, len(t_samples) - 1)
-    lo = hi - 1
-    w = ((t - t_samples[lo]) / np.maximum(t_samples[hi] - t_samples[lo], 1e-12))[:, None, None]
-    u, _, vt = np.linalg.svd((1 - w) * rotations[lo] + w * rotations[hi])
-    return u @ vt
 
 
 @dataclass
@@ -42,6 +34,8 @@ class AttitudeEstimate:
     world_R_imu: np.ndarray
 
     def at(self, t: np.ndarray) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        check_covered(self.t, t)
         return interpolate_rotations(self.t, self.world_R_imu, t)
 
 
@@ -136,4 +130,4 @@ def build_attitude(name: str, settings: dict | None = None):
 
 
 __all__ = ["ATTITUDE_SOURCES", "AttitudeEstimate", "MadgwickAttitude", "TruthAttitude", "build_attitude",
-           "interpolate_rotations", "tilt_error_deg"]
+           "tilt_error_deg"]

@@ -110,6 +110,17 @@ def pose_zup_to_ned(position_zup, world_R_body_zup, body_R_project_body=None):
     return position, rotation
 
 
+def interpolate_rotations(t_samples: np.ndarray, rotations: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Rotations ``(N, 3, 3)`` at times ``t`` (inside ``t_samples``) from samples ``(M, 3, 3)``: the linear blend of
+    the two neighbours projected back onto the rotations (exact at the samples; fine at IMU and mocap rates)."""
+    t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    hi = np.clip(np.searchsorted(t_samples, t, side="right"), 1, len(t_samples) - 1)
+    lo = hi - 1
+    w = ((t - t_samples[lo]) / np.maximum(t_samples[hi] - t_samples[lo], 1e-12))[:, None, None]
+    u, _, vt = np.linalg.svd((1 - w) * rotations[lo] + w * rotations[hi])
+    return u @ vt
+
+
 def homo8_from_rotations(cam1_R_world: Tensor, cam2_R_world: Tensor, t_cam2: Tensor | None = None) -> Tensor:
     """The network input of a pair from two camera attitudes (e.g. from an attitude filter):
 
@@ -128,6 +139,7 @@ __all__ = [
     "HALF_TURN_X",
     "NED_R_ZUP",
     "homo8_from_rotations",
+    "interpolate_rotations",
     "pose_zup_to_ned",
     "quaternion_to_rotation",
     "quaternion_xyzw_to_wxyz",

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from posenet_lab.geometry.frames import interpolate_rotations
+
 DISTORTIONS = ("none", "radtan", "equidistant")
 
 
@@ -93,20 +95,14 @@ class GroundTruth:
         return len(self.t)
 
     def interpolate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, orientation (nearest sample's, re-orthonormalised linear blend) and velocity at times ``t``."""
+        """Position, orientation (:func:`~posenet_lab.geometry.frames.interpolate_rotations`) and velocity at ``t``."""
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         if len(self.t) < 2 or t.min() < self.t[0] or t.max() > self.t[-1]:
             raise SequenceError(f"times {t.min():.6f}..{t.max():.6f} s lie outside the ground truth "
                                 f"({self.t[0]:.6f}..{self.t[-1]:.6f} s)")
         position = np.stack([np.interp(t, self.t, self.position[:, k]) for k in range(3)], axis=-1)
         velocity = np.stack([np.interp(t, self.t, self.velocity[:, k]) for k in range(3)], axis=-1)
-        hi = np.clip(np.searchsorted(self.t, t, side="right"), 1, len(self.t) - 1)
-        lo = hi - 1
-        w = ((t - self.t[lo]) / np.maximum(self.t[hi] - self.t[lo], 1e-12))[:, None, None]
-        blend = (1 - w) * self.world_R_imu[lo] + w * self.world_R_imu[hi]
-        u, _, vt = np.linalg.svd(blend)
-        rotation = u @ vt
-        return position, rotation, velocity
+        return position, interpolate_rotations(self.t, self.world_R_imu, t), velocity
 
 
 @dataclass
