@@ -130,9 +130,12 @@ def flight_tables(rows: list[dict]) -> list[str]:
     out = ["", "## Table V shape: along flights (RMSE of v/d per world axis, 1/s; prior zero)", "",
            "| run | flight | mean / max ‖v‖/d | attitude (tilt RMS °) | " + " | ".join(methods) + " |",
            "|---|---|---|---|" + "---|" * len(methods)]
+    merged: dict[tuple, dict] = {}  # a flight's zero-prior runs with and without equalisation are one row
     for i, f in flights:
-        if f.get("prior") != "zero":
-            continue
+        if f.get("prior") == "zero":
+            row = merged.setdefault((i, f["name"], f["attitude"]["source"]), dict(f))
+            row.update({m: e for m, e in f.items() if m not in row})
+    for (i, _, _), f in merged.items():
         truth = f.get("ground_truth", {})
         speeds = f"{truth['mean_speed_over_d']:.2f} / {truth['max_speed_over_d']:.2f}" if truth else "–"
         attitude = f["attitude"]

@@ -58,15 +58,19 @@ def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
     scheduler, interval = None, "epoch"
     try:
         loss = instantiate(cfg.loss)
-        optimizer = instantiate(cfg.optimizer)
+        settings = OmegaConf.to_container(cfg.optimizer, resolve=True)
+        warmup_steps = settings.pop("warmup_steps", 0)
+        if not isinstance(warmup_steps, int) or warmup_steps < 0:
+            raise ConfigError(f"optimizer.warmup_steps={warmup_steps!r} must be a whole number >= 0")
+        optimizer = instantiate(settings)
         if cfg.get("scheduler") is not None:
             settings = OmegaConf.to_container(cfg.scheduler, resolve=True)
             interval = settings.pop("interval", "epoch")
             scheduler = instantiate(settings)
         return PoseNetModule(
             net, loss=loss, optimizer=optimizer, scheduler=scheduler, scheduler_interval=interval,
-            bidirectional=bool(cfg.bidirectional), figure_every_n_epochs=int(cfg.figure_every_n_epochs),
-            figure_dir=str(figure_dir),
+            warmup_steps=warmup_steps, bidirectional=bool(cfg.bidirectional),
+            figure_every_n_epochs=int(cfg.figure_every_n_epochs), figure_dir=str(figure_dir),
         )
     except InstantiationException as error:
         raise ConfigError(_cause(error)) from None

@@ -174,7 +174,33 @@ def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data)
     assert default["lr_scheduler"]["scheduler"].milestones == {5: 1, 10: 1, 15: 1, 20: 1}
 
 
+def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, tiny_data):
+    from types import SimpleNamespace
+
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.lr=0.01", "optimizer.warmup_steps=4")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    weight = torch.nn.Parameter(torch.zeros(5))
+    optimizer = module.optimizer_factory([weight])
+
+    def closure():
+        optimizer.zero_grad()
+        (weight * torch.arange(1.0, 6.0)).sum().backward()  # a constant gradient: Adam's step is lr * factor
+        return None
+
+    moves = []
+    for step in (0, 1, 9):
+        module.trainer = SimpleNamespace(global_step=step)
+        before = weight.detach().clone()
+        module.optimizer_step(0, step, optimizer, closure)
+        moves.append(float((before - weight.detach()).mean()))
+        assert optimizer.param_groups[0]["lr"] == 0.01  # the scheduled rate is restored after each step
+    assert moves == pytest.approx([0.01 / 4, 0.01 * 2 / 4, 0.01], rel=1e-3)
+
+
 @pytest.mark.parametrize("override,message", [
+    ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),
     ("+optimizer.momentum=0.9", "optimizer: .*momentum"),
     ("+scheduler.step_size=3", "scheduler: .*step_size"),
     ("scheduler.interval=batch", "scheduler.interval='batch' must be epoch or step"),
@@ -333,3 +359,15 @@ def test_ssim_loss_gains_nothing_by_warping_image_2_out_of_view():
     before = ssim_l1(img1, derotated, ones)
     torch.testing.assert_close(out_of_view, before)
     assert float(aligned) < 1e-6 < float(before)
+
+
+def test_overfit_tool_trains_the_configured_loss_on_one_batch(tiny_data, tmp_path):
+    from benchmarks.overfit import main as overfit
+
+    result = overfit(["--data", str(tiny_data / "train"), "--pairs", "2", "--steps", "2", "--every", "1",
+                      "model=table1_row8", "loss=photometric_ssim", "optimizer.warmup_steps=2"])
+    assert [h["step"] for h in result["history"]] == [0, 1, 2] and result["samples"] == 4  # both directions
+    assert all(h["loss"] > 0 and h["epe"] > 0 for h in result["history"]) and result["zero_epe"] > 0
+    assert result["history"][1]["epe"] != result["history"][0]["epe"]  # the optimizer stepped
+    with pytest.raises(SystemExit, match="--data .* is not a native data set"):
+        overfit(["--data", str(tmp_path / "nothing")])

@@ -157,15 +157,17 @@ def test_report_shows_tables_v_and_vi_for_the_flights_it_finds(tmp_path):
     run.mkdir()
     OmegaConf.save(compose("train", ["model=table1_row8"]), run / "config.yaml")
     root = write_euroc(tmp_path / "V1_01_easy", frames=4)
-    for prior in ("zero", "truth"):
-        out = run / "fly" / "V1_01_easy" / f"prior_{prior}_attitude_truth"
+    for prior, equalize in (("zero", False), ("zero", True), ("truth", False)):
+        out = run / "fly" / "V1_01_easy" / (f"prior_{prior}_attitude_truth" + ("_eq" if equalize else ""))
         metrics = fly(compose("fly_eval", [f"sequence={root}", f"out={out}", "attitude=truth", f"prior={prior}",
-                                           "baselines=[orb]", "plots=false"]))
+                                           "baselines=[orb]", f"equalize={equalize}", "plots=false"]))
         # Stand in for a network: the zero method's entry under the network's name.
         metrics["network"] = metrics["zero"] if prior == "zero" else {**metrics["zero"], "rmse_v_over_d_x": 0.0}
         (out / "metrics.json").write_text(json.dumps(metrics))
     assert report_main([f"runs={run}", f"out={tmp_path / 'report'}"]) == 0
     markdown = (tmp_path / "report" / "report.md").read_text()
     assert "## Table V shape" in markdown and "| 0 | V1_01_easy |" in markdown
-    assert "| network | orb | zero |" in markdown
+    assert "| network | orb | orb_eq | zero |" in markdown
+    table_v = markdown.split("## Table V shape")[1].split("##")[0]
+    assert table_v.count("| 0 | V1_01_easy |") == 1  # with and without equalisation: one row
     assert "## Table VI shape" in markdown and "| 0 | V1_01_easy | truth | (" in markdown

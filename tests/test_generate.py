@@ -187,7 +187,7 @@ def test_adaptive_blur_is_close_to_full_integration(generate_cfg):
         assert psnr(rf.img1, ra.img1) >= 40 and psnr(rf.img2, ra.img2) >= 40
 
 
-@pytest.mark.parametrize("preset", ["paper", "quick", "blur_sweep", "disparity_sweep"])
+@pytest.mark.parametrize("preset", ["paper", "quick", "blur_sweep", "disparity_sweep", "tilted45"])
 def test_ground_truth_explains_every_preset(generate_cfg, preset):
     cfg = generate_cfg(f"data_gen={preset}", "num_pairs=8")
     generate(cfg)
@@ -204,6 +204,16 @@ def test_presets_carry_the_papers_settings():
     assert all(list(v) == [0, 0] for v in blur.body_rates_deg.values())
     disparity = compose_config("generate", ["data_gen=disparity_sweep"]).data_gen
     assert list(disparity.timing.exposure_s) == [0.0002, 0.0002] and disparity.velocity.mode == "box"
+
+
+def test_tilted45_pairs_look_as_far_off_the_nadir_as_a_45_degree_mount(generate_cfg):
+    cfg = generate_cfg("data_gen=tilted45", "num_pairs=8")
+    generate(cfg)
+    poses = zarr.open_group(str(cfg.out), mode="r")["poses"][:]
+    roll, pitch = np.degrees(poses[:, 0, 0]), np.degrees(poses[:, 0, 1])
+    assert ((30 <= roll) & (roll <= 52)).all() and (np.abs(pitch) <= 15).all()
+    off_nadir = np.degrees(np.arccos(np.cos(np.radians(roll)) * np.cos(np.radians(pitch))))
+    assert off_nadir.min() >= 30  # the paper's envelope (tilt <= 25 deg per axis) never gets there
 
 
 def test_blur_sweep_velocity_norm_and_exposures(generate_cfg):

@@ -5,3 +5,4 @@ _partial_: true
 lr: 2.0e-4
 betas: [0.9, 0.999]
 weight_decay: 0.0
+warmup_steps: 0    # linear warm-up of the learning rate over the first N optimizer steps (0: none)

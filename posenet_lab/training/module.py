@@ -54,6 +54,7 @@ class PoseNetModule(L.LightningModule):
         optimizer: OptimizerFactory,
         scheduler: SchedulerFactory | None = None,
         scheduler_interval: str = "epoch",
+        warmup_steps: int = 0,
         bidirectional: bool = True,
         figure_every_n_epochs: int = 5,
         figure_dir: str | None = None,
@@ -66,6 +67,7 @@ class PoseNetModule(L.LightningModule):
             raise ValueError(f"scheduler.interval={scheduler_interval!r} must be epoch or step")
         self.optimizer_factory, self.scheduler_factory = optimizer, scheduler
         self.scheduler_interval = scheduler_interval
+        self.warmup_steps = int(warmup_steps)  # optimizer.warmup_steps, checked by train.build_module
         self._check_optimizer()
         self.bidirectional = bidirectional
         self.figure_every_n_epochs = int(figure_every_n_epochs)
@@ -187,3 +189,23 @@ class PoseNetModule(L.LightningModule):
             return optimizer
         scheduler = self.scheduler_factory(optimizer)
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": scheduler, "interval": self.scheduler_interval}}
+
+    def warmup_factor(self, step: int) -> float:
+        """The share of the scheduled learning rate that optimizer step ``step`` (from 0) uses: a linear ramp
+        ``(step + 1) / warmup_steps`` over the first ``optimizer.warmup_steps`` steps, then 1."""
+        return 1.0 if step >= self.warmup_steps else (step + 1) / self.warmup_steps
+
+    def optimizer_step(self, epoch, batch_idx, optimizer, optimizer_closure=None) -> None:
+        # Warm-up scales the step, not the schedule: the scheduler keeps its own learning rate, restored after.
+        factor = self.warmup_factor(self.trainer.global_step)
+        if factor == 1.0:
+            optimizer.step(closure=optimizer_closure)
+            return
+        scheduled = [group["lr"] for group in optimizer.param_groups]
+        for group in optimizer.param_groups:
+            group["lr"] = group["lr"] * factor
+        try:
+            optimizer.step(closure=optimizer_closure)
+        finally:
+            for group, lr in zip(optimizer.param_groups, scheduled):
+                group["lr"] = lr
