@@ -4,7 +4,8 @@
 Writes ``RUN_DIR/fly/<sequence>/prior_<prior>_attitude_<attitude>[_eq]/`` (baselines on equalised frames are
 called ``<name>_eq``): ``metrics.json`` (per method: RMSE of the distance-scaled world velocity per
 axis, failure rate, frames/s; the attitude's tilt error), ``predictions.csv`` (per pair) and ``v_over_d.png``
-(the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.run` for the conventions.
+(the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.run` for the conventions. With ``prior=truth`` a method
+``oracle`` (the ground-truth translation as the prediction) checks them: its RMSE must be about zero.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from posenet_lab.baselines import MATCHERS, FeatureBaseline
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
-from posenet_lab.geometry import Intrinsics
+from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.registry import UnknownEntryError
 from posenet_lab.runs import Run, RunError
 from posenet_lab.sequences import SequenceError, open_sequence
@@ -63,6 +64,12 @@ def zero_method(img1, img2, pair_u8, pose, K):
     return np.zeros(3), True
 
 
+def oracle_method(img1, img2, pair_u8, pose, K):
+    """With ``prior=truth``: the input translation itself, i.e. the ground truth as the prediction. Its RMSE checks
+    the conventions of the whole chain (reader, attitude input, pair truth, v/d) and must be about zero."""
+    return homo8_translation(pose)[0].double().numpy(), True
+
+
 def fly(cfg: DictConfig) -> dict:
     """Check every setting, open the flight, run every method; returns what ``metrics.json`` holds."""
     for name in cfg.baselines or []:
@@ -86,6 +93,8 @@ def fly(cfg: DictConfig) -> dict:
     for name in cfg.baselines or []:
         methods[f"{name}_eq" if cfg.equalize else name] = baseline_method(name, cfg)
     methods["zero"] = zero_method
+    if cfg.prior == "truth":
+        methods["oracle"] = oracle_method
 
     estimate = attitude_source.estimate(sequence)
     world_R_imu = estimate.at(sequence.frames.t)

@@ -124,7 +124,7 @@ def flight_tables(rows: list[dict]) -> list[str]:
     flights = [(i, f) for i, r in enumerate(rows) for f in r.get("flights", [])]
     if not flights:
         return []
-    methods = ["network"] + sorted({m for _, f in flights for m, e in f.items()
+    methods = ["network"] + sorted({m for _, f in flights if f.get("prior") == "zero" for m, e in f.items()
                                     if isinstance(e, dict) and "failure_rate" in e and m not in ("network", "zero")})
     methods.append("zero")
     out = ["", "## Table V shape: along flights (RMSE of v/d per world axis, 1/s; prior zero)", "",

@@ -15,7 +15,7 @@ from posenet_lab.flight import ATTITUDE_SOURCES, build_attitude, run_flight, til
 from posenet_lab.flight.attitude import AttitudeEstimate
 from posenet_lab.geometry.frames import interpolate_rotations
 from posenet_lab.flight.run import flight_metrics
-from posenet_lab.geometry import Intrinsics
+from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence
 
 from .test_sequences import write_euroc
@@ -89,8 +89,8 @@ def test_ground_truth_translation_as_the_prediction_gives_zero_error(tmp_path):
     seen = []
 
     def echo_prior(img1, img2, pair_u8, pose, K):  # returns its input translation: the prior
-        seen.append(pose[0, 5:].double().numpy())
-        return pose[0, 5:].double().numpy(), True
+        seen.append(homo8_translation(pose)[0].double().numpy())
+        return seen[-1], True
 
     target = Intrinsics()
     result = run_flight(sequence, cam_R_world, {"truth": echo_prior}, target, prior="truth")
@@ -141,6 +141,9 @@ def test_fly_cli_writes_metrics_predictions_and_the_plot(tmp_path):
     header = (tmp_path / "out" / "predictions.csv").read_text().splitlines()[0].split(",")
     assert {"t1", "prior_x", "orb_v_over_d_x", "truth_v_over_d_x", "truth_height"} <= set(header)
     assert (tmp_path / "out" / "v_over_d.png").stat().st_size > 1000
+    oracle = fly(compose("fly_eval", [f"sequence={root}", f"out={tmp_path / 'oracle'}", "attitude=madgwick",
+                                      "prior=truth", "plots=false"]))
+    assert oracle["oracle"]["rmse_v_over_d"] < 1e-6 < oracle["zero"]["rmse_v_over_d"]  # the truth, as a method
     with pytest.raises(FlightError, match="baselines='brisk' is unknown"):
         fly(compose("fly_eval", [f"sequence={root}", "baselines=[brisk]"]))
     with pytest.raises(ValueError, match="prior='last' is unknown"):

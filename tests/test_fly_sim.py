@@ -285,6 +285,23 @@ def test_uzh_fpv_tilted_fisheye_flight_reads_back_and_undistorts_to_the_network_
     assert max(ratios) < 0.2
 
 
+@pytest.mark.parametrize("preset,overrides", [
+    *[(preset, ["format=euroc", "camera=down"]) for preset in PRESETS],
+    ("flight3", ["format=uzh_fpv", "camera=tilted45", "duration_s=0.6"]),
+])
+def test_ground_truth_as_the_prediction_has_no_error_along_every_preset(tmp_path, preset, overrides):
+    """Conventions along a flight, written and read back: the ground-truth translation (``prior=truth``'s
+    ``oracle``) turned into v/d is the ground truth's v/d, with Madgwick's attitude as the network's input."""
+    from posenet_lab.fly import fly as fly_eval
+
+    out = tmp_path / "sim"
+    fly.fly(tiny_cfg(out, f"flight={preset}", *overrides))
+    metrics = fly_eval(compose("fly_eval", [f"sequence={out}", f"out={tmp_path / 'eval'}", "prior=truth",
+                                            "attitude=madgwick", "plots=false"]))
+    assert metrics["oracle"]["rmse_v_over_d"] < 1e-3 and metrics["oracle"]["failure_rate"] == 0
+    assert metrics["zero"]["rmse_v_over_d"] > 10 * metrics["oracle"]["rmse_v_over_d"]
+
+
 def test_same_command_same_bytes(tmp_path):
     """The command line writes byte for byte what an in-process run with the same settings writes."""
     out = tmp_path / "run"
