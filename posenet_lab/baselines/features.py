@@ -74,8 +74,9 @@ def available() -> list[str]:
 
 
 def spread(p1: np.ndarray, p2: np.ndarray, response: np.ndarray, count: int, image_hw: tuple[int, int]):
-    """At most ``count`` matches spread uniformly over image 1: the strongest match of each grid cell, cells
-    visited in random order, until ``count`` are chosen."""
+    """At most ``count`` matches spread over image 1: the strongest match of each cell of a ``ceil(sqrt(count))``
+    square grid, cells taken row by row from the top until ``count`` are chosen (so with more occupied cells than
+    ``count`` the bottom rows lose theirs), then the strongest of the rest if cells were too few."""
     if len(p1) <= count:
         return p1, p2
     height, width = image_hw
