@@ -3,6 +3,7 @@ folders ``DIR2/<split>/<preset>/<index>_<texture>-img_1.png`` ... (the published
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import hydra
@@ -21,9 +22,21 @@ def export(cfg: DictConfig) -> Path:
     folder = Path(cfg.out) / str(config.get("split", "train")) / str(config.get("data_gen", {}).get("name", "pairs"))
     if folder.exists() and any(folder.iterdir()) and not cfg.overwrite:
         raise FileExistsError(f"out={cfg.out!r}: {folder} is not empty; pass overwrite=true or choose another out=")
+    # Written beside the folder first: a failed export leaves an earlier one as it was, and overwrite=true
+    # replaces the earlier export's pairs only once the new one is complete (other files stay).
+    staging = folder.parent / f".{folder.name}.partial"
+    if staging.exists():
+        shutil.rmtree(staging)
     for index in tqdm(range(len(pairs)), unit="pair", disable=not cfg.progress):
         img1, img2, poses = pairs.pair(index)
-        planar.write_pair(folder, pairs.name(index), img1, img2, poses)
+        planar.write_pair(staging, pairs.name(index), img1, img2, poses)
+    staging.mkdir(parents=True, exist_ok=True)  # an empty data set exports an empty folder
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in planar.pair_files(folder):
+        old.unlink()
+    for new in staging.iterdir():
+        new.replace(folder / new.name)
+    staging.rmdir()
     print(f"data_gen.export: {len(pairs)} pairs written to {folder}")
     return folder
 

@@ -25,6 +25,12 @@ def find_pairs(root: str | Path) -> list[Path]:
     return sorted(complete)
 
 
+def pair_files(folder: Path) -> list[Path]:
+    """The files of this layout directly in ``folder`` (images and pose files), nothing else."""
+    suffixes = ("-img_1.png", "-img_2.png", POSE_SUFFIX)
+    return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(suffixes))
+
+
 def read_pair(base: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``img1, img2`` as ``(H, W)`` uint8 and ``poses (4, 6)`` float64 of one pair."""
     images = []

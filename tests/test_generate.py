@@ -327,3 +327,29 @@ def test_in_process_generation_keeps_the_callers_threads(generate_cfg):
     before = torch.get_num_threads()
     generate(generate_cfg("num_pairs=4"))
     assert torch.get_num_threads() == before
+
+
+def test_export_overwrite_replaces_the_earlier_export_and_keeps_other_files(generate_cfg, tmp_path):
+    """Exporting 4 pairs over a 12-pair export leaves 4 pairs (not 16); a file the exporter did not write stays,
+    and without overwrite=true the earlier export is left as it was."""
+    from data_gen import planar
+    from data_gen.export import export
+
+    big, small = generate_cfg("num_pairs=12", out=tmp_path / "big"), generate_cfg("num_pairs=4", out=tmp_path / "small")
+    generate(big)
+    generate(small)
+    out = tmp_path / "planar"
+
+    def export_cfg(root, overwrite):
+        return compose_config("data_export", [f"root={root}", f"out={out}", f"overwrite={overwrite}", "progress=false"])
+
+    folder = export(export_cfg(big.out, False))
+    (folder / "notes.txt").write_text("mine")
+    before = sorted(p.name for p in folder.iterdir())
+    with pytest.raises(FileExistsError, match="pass overwrite=true"):
+        export(export_cfg(small.out, False))
+    assert sorted(p.name for p in folder.iterdir()) == before
+    export(export_cfg(small.out, True))
+    assert len(planar.find_pairs(out)) == 4 and len(planar.pair_files(folder)) == 12
+    assert (folder / "notes.txt").read_text() == "mine"
+    assert not any(p.name.endswith(".partial") for p in folder.parent.iterdir())
