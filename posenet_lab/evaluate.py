@@ -102,7 +102,13 @@ def evaluate(cfg: DictConfig) -> dict:
         BACKENDS.get(cfg.backend)
     except UnknownEntryError as error:
         raise EvaluationError(str(error)) from None
-    names = list(cfg.baselines or [])
+    # baselines=sift (one name, not a list) is taken as [sift] rather than as the letters s, i, f, t.
+    names = [cfg.baselines] if isinstance(cfg.baselines, str) else list(cfg.baselines or [])
+    for setting in ("data.limit", "window"):
+        value = OmegaConf.select(cfg, setting)
+        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+            raise EvaluationError(f"{setting}={value!r} must be a whole number >= 1"
+                                  + (" (or null for every pair)" if setting == "data.limit" else ""))
     for n in names:  # every baseline is checked before any work (the registry's message lists those available)
         try:
             MATCHERS.get(n)

@@ -106,6 +106,25 @@ def test_unknown_and_non_free_baselines_are_refused(sharp_and_blurry, tmp_path):
         evaluate(eval_cfg(f"data.root={sharp}", "baselines=[surf]", f"out={tmp_path}"))
 
 
+@pytest.mark.parametrize("override,message", [
+    ("data.limit=0", "data.limit=0 must be a whole number >= 1 \\(or null for every pair\\)"),
+    ("data.limit=-3", "data.limit=-3 must be a whole number >= 1"),
+    ("window=0", "window=0 must be a whole number >= 1"),
+    ("window=-5", "window=-5 must be a whole number >= 1"),
+])
+def test_bad_counts_fail_before_any_work(sharp_and_blurry, tmp_path, override, message):
+    sharp, _ = sharp_and_blurry
+    with pytest.raises(EvaluationError, match=message):
+        evaluate(eval_cfg(f"data.root={sharp}", "baselines=[orb]", f"out={tmp_path / 'out'}", override))
+    assert not (tmp_path / "out").exists()
+
+
+def test_one_baseline_name_without_brackets_is_a_list_of_one(sharp_and_blurry, tmp_path):
+    sharp, _ = sharp_and_blurry
+    result = evaluate(eval_cfg(f"data.root={sharp}", "baselines=orb", f"out={tmp_path}", "data.limit=4", "plots=false"))
+    assert result["pairs"] == 4 and "failure_rate" in result["orb"]
+
+
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory, sharp_and_blurry):
     """A one-epoch run of table1_row8 on the sharp set (its config saved as the train app does)."""
