@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
+import yaml
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 from torch import nn
@@ -68,7 +69,16 @@ def run_config(run_dir: str | Path) -> DictConfig:
     if path is None:
         raise RunError(f"{str(Path(run_dir) / CONFIG_FILE)!r} not found: {str(run_dir)!r} is not a training run "
                        "folder")
-    return OmegaConf.load(path)
+    try:
+        config = OmegaConf.load(path)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f"{path}, line {mark.line + 1}" if mark is not None else str(path)
+        raise RunError(f"{where}: the run's config is not valid YAML ({getattr(error, 'problem', None) or error})") \
+            from None
+    if not isinstance(config, DictConfig):
+        raise RunError(f"{path}: the run's config is not a mapping of settings")
+    return config
 
 
 def loss_name(loss_cfg: DictConfig) -> str:

@@ -301,6 +301,11 @@ def test_runs_of_older_versions_are_read_from_their_hydra_config(tmp_path):
     assert loss_name(run_config(old).loss) == "supervised"
     with pytest.raises(RunError, match="not a training run folder"):
         run_config(tmp_path)
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "config.yaml").write_text("model:\n  name: table1_row8\n  blocks: [unclosed\nloss: {}\n")
+    with pytest.raises(RunError, match=r"broken/config\.yaml, line \d+: the run's config is not valid YAML"):
+        run_config(broken)
 
 
 def test_final_metrics_are_logged_with_the_hyper_parameters(tmp_path, tiny_data):
