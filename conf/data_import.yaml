@@ -4,6 +4,7 @@ out: ???
 chunk_size: 32
 overwrite: false
 progress: true
+skip_incomplete: false    # leave out pairs missing a file (default: refuse the folder, naming the first)
 intrinsics: {fx: 159.5, fy: 159.5, cx: 159.5, cy: 111.5, width: 320, height: 224}
 
 hydra:

@@ -8,6 +8,7 @@ data:
   target: mid            # ground truth at the exposure start | mid
   name: null             # the data set's name under RUN_DIR/eval/ (default: the folder's parent/name)
   limit: null            # evaluate the first N pairs only
+  skip_incomplete: false # posenet_planar: leave out pairs missing a file (default: refuse the folder, naming it)
 baselines: []            # any of sift, orb, akaze (where OpenCV has it), fast, fast_klt; zero is always reported
 equalize: false          # histogram-equalise the images for the baselines
 max_matches: 50          # uniformly spread matches kept per pair (the paper: 50)

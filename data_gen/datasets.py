@@ -24,9 +24,12 @@ DATA_FORMATS: Registry[type] = Registry("data set format", setting="data.format"
 
 @DATA_FORMATS.register("native")
 class NativePairs:
-    """A native (zarr) data set; ``pair(i)`` returns ``img1, img2 (H, W) uint8`` and ``poses (4, 6)``."""
+    """A native (zarr) data set; ``pair(i)`` returns ``img1, img2 (H, W) uint8`` and ``poses (4, 6)``.
 
-    def __init__(self, root: str | Path):
+    ``skip_incomplete`` is accepted for a uniform interface: a native set is complete or refused whole.
+    """
+
+    def __init__(self, root: str | Path, skip_incomplete: bool = False):
         self.root = Path(root)
         self.group = store.open_native(root)
         self.num_pairs = int(self.group.attrs["num_pairs"])
@@ -60,13 +63,14 @@ class NativePairs:
 
 @DATA_FORMATS.register("posenet_planar")
 class PlanarPairs:
-    """PoseNet_Planar folders below ``root`` (recursively), in sorted order."""
+    """PoseNet_Planar folders below ``root`` (recursively), in sorted order; a pair missing a file is an error
+    naming it, unless ``skip_incomplete`` (then it is left out)."""
 
     chunk_size = 1  # one set of files per pair
 
-    def __init__(self, root: str | Path):
+    def __init__(self, root: str | Path, skip_incomplete: bool = False):
         self.root = Path(root)
-        self.bases = planar.find_pairs(root)
+        self.bases = planar.find_pairs(root, skip_incomplete)
 
     def __len__(self) -> int:
         return len(self.bases)
@@ -109,13 +113,14 @@ class RegistryNames(Sequence[str]):
 FORMATS = RegistryNames(DATA_FORMATS)
 
 
-def open_pairs(root: str | Path, format: str = "native", where: str | None = None):
+def open_pairs(root: str | Path, format: str = "native", where: str | None = None, skip_incomplete: bool = False):
     """Open the data set at ``root`` with the reader of ``format`` (a name in :data:`FORMATS`).
 
     Args:
         where: the setting named in the error for an unknown ``format`` (default ``data.format``).
+        skip_incomplete: leave out pairs that miss a file instead of refusing the set (readers take it).
 
     Raises:
         posenet_lab.registry.UnknownEntryError: ``format`` is not registered (the message lists the formats).
     """
-    return DATA_FORMATS.get(format, where)(root)
+    return DATA_FORMATS.get(format, where)(root, skip_incomplete=bool(skip_incomplete))

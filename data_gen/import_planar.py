@@ -19,7 +19,7 @@ from .pairs import PairRecord, mean_gradient
 
 
 def import_planar(cfg: DictConfig) -> Path:
-    pairs = PlanarPairs(cfg.root)
+    pairs = PlanarPairs(cfg.root, skip_incomplete=bool(cfg.skip_incomplete))
     intrinsics = Intrinsics(**cfg.intrinsics)
     first = pairs.pair(0)[0]
     if first.shape != (intrinsics.height, intrinsics.width):

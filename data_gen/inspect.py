@@ -18,7 +18,7 @@ from .statistics import dataset_statistics, preview
 
 
 def inspect(cfg: DictConfig) -> dict:
-    pairs = open_pairs(cfg.root, cfg.format, where="format")
+    pairs = open_pairs(cfg.root, cfg.format, where="format", skip_incomplete=bool(cfg.skip_incomplete))
     stored = getattr(pairs, "intrinsics", None)  # readers of formats that record their camera
     intrinsics = stored() if stored is not None else Intrinsics(**cfg.intrinsics)
     stats = dataset_statistics(pairs, intrinsics, cfg.max_pairs, int(cfg.batch_size))

@@ -13,13 +13,31 @@ import numpy as np
 POSE_SUFFIX = "-absolutePose.txt"
 
 
-def find_pairs(root: str | Path) -> list[Path]:
-    """Sorted base paths (``.../<name>``) of every complete pair below ``root``, recursively."""
+FILE_SUFFIXES = ("-img_1.png", "-img_2.png", POSE_SUFFIX)
+
+
+def find_pairs(root: str | Path, skip_incomplete: bool = False) -> list[Path]:
+    """Sorted base paths (``.../<name>``) of every complete pair below ``root``, recursively.
+
+    A pair with one or two of its three files missing is an error naming it, unless ``skip_incomplete``.
+    """
     root = Path(root)
     if not root.is_dir():
         raise FileNotFoundError(f"PoseNet_Planar folder {str(root)!r} does not exist")
-    bases = [Path(str(p)[: -len(POSE_SUFFIX)]) for p in root.rglob(f"*{POSE_SUFFIX}")]
-    complete = [b for b in bases if Path(f"{b}-img_1.png").is_file() and Path(f"{b}-img_2.png").is_file()]
+    present: dict[Path, set[str]] = {}
+    for suffix in FILE_SUFFIXES:
+        for path in root.rglob(f"*{suffix}"):
+            present.setdefault(Path(str(path)[: -len(suffix)]), set()).add(suffix)
+    complete = [b for b, found in present.items() if len(found) == len(FILE_SUFFIXES)]
+    incomplete = sorted(b for b, found in present.items() if len(found) < len(FILE_SUFFIXES))
+    if incomplete and not skip_incomplete:
+        first = incomplete[0]
+        missing = ", ".join(f"{first.name}{s}" for s in FILE_SUFFIXES if s not in present[first])
+        raise ValueError(
+            f"{str(root)!r}: {len(incomplete)} incomplete PoseNet_Planar pair(s); the first, {str(first)!r}, lacks "
+            f"{missing}. Restore the files, or pass skip_incomplete=true (data.skip_incomplete=true for train and "
+            "evaluate) to leave such pairs out"
+        )
     if not complete:
         raise ValueError(f"{str(root)!r} holds no PoseNet_Planar pair (<name>{POSE_SUFFIX} with -img_1/-img_2.png)")
     return sorted(complete)
@@ -27,8 +45,7 @@ def find_pairs(root: str | Path) -> list[Path]:
 
 def pair_files(folder: Path) -> list[Path]:
     """The files of this layout directly in ``folder`` (images and pose files), nothing else."""
-    suffixes = ("-img_1.png", "-img_2.png", POSE_SUFFIX)
-    return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(suffixes))
+    return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(FILE_SUFFIXES))
 
 
 def read_pair(base: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -115,7 +115,7 @@ def evaluate(cfg: DictConfig) -> dict:
         except UnknownEntryError as error:
             raise EvaluationError(str(error)) from None
     root = Path(cfg.data.root)
-    dataset = PairDataset(root, cfg.data.format, cfg.data.target)
+    dataset = PairDataset(root, cfg.data.format, cfg.data.target, bool(cfg.data.get("skip_incomplete", False)))
     run_dir = Path(cfg.run) if cfg.run else None
     name = cfg.data.name or dataset_name(root)
     out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)

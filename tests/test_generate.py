@@ -353,3 +353,33 @@ def test_export_overwrite_replaces_the_earlier_export_and_keeps_other_files(gene
     assert len(planar.find_pairs(out)) == 4 and len(planar.pair_files(folder)) == 12
     assert (folder / "notes.txt").read_text() == "mine"
     assert not any(p.name.endswith(".partial") for p in folder.parent.iterdir())
+
+
+def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_path):
+    """import_planar, inspect and evaluate refuse a PoseNet_Planar folder with a pair missing an image, naming
+    it; with skip_incomplete=true they leave that pair out (issue 13 item 5)."""
+    from data_gen import planar
+    from data_gen.datasets import open_pairs
+    from data_gen.export import export
+    from data_gen.import_planar import import_planar
+    from posenet_lab.data import PairDataset
+
+    cfg = generate_cfg("num_pairs=6")
+    generate(cfg)
+    folder = export(compose_config("data_export", [f"root={cfg.out}", f"out={tmp_path / 'planar'}",
+                                                   "progress=false"]))
+    victim = sorted(folder.glob("*-img_2.png"))[2]
+    victim.unlink()
+    message = f"1 incomplete PoseNet_Planar pair.*{victim.name}.*skip_incomplete=true"
+    with pytest.raises(ValueError, match=message):
+        open_pairs(tmp_path / "planar", "posenet_planar")
+    with pytest.raises(ValueError, match=message):
+        PairDataset(tmp_path / "planar", "posenet_planar")
+    imported = tmp_path / "imported"
+    with pytest.raises(ValueError, match=message):
+        import_planar(compose_config("data_import", [f"root={tmp_path / 'planar'}", f"out={imported}",
+                                                     "progress=false"]))
+    assert not imported.exists()
+    assert len(open_pairs(tmp_path / "planar", "posenet_planar", skip_incomplete=True)) == 5
+    assert len(PairDataset(tmp_path / "planar", "posenet_planar", skip_incomplete=True)) == 5
+    assert len(planar.find_pairs(tmp_path / "planar", skip_incomplete=True)) == 5

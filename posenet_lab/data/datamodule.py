@@ -31,6 +31,7 @@ class PairDataModule(L.LightningDataModule):
             (``{train: N, ...}``; ``None`` keeps the preset's sizes).
         augment, augment_settings: photometric augmentation of the training batches on the training device
             (:mod:`posenet_lab.data.augment`; ``None``: off, as the paper).
+        skip_incomplete: PoseNet_Planar pairs missing a file are left out instead of refusing the folder.
     """
 
     def __init__(
@@ -47,6 +48,7 @@ class PairDataModule(L.LightningDataModule):
         num_pairs: dict | None = None,
         augment: str | None = None,
         augment_settings: dict | None = None,
+        skip_incomplete: bool = False,
     ) -> None:
         super().__init__()
         if generate is not None and format != "native":
@@ -60,6 +62,7 @@ class PairDataModule(L.LightningDataModule):
         self.augment = build_augmentation(augment, augment_settings)  # a bad name fails here, before any work
         self.datasets: dict[str, PairDataset] = {}
         self._prepared = False
+        self.skip_incomplete = bool(skip_incomplete)
 
     def split_root(self, split: str) -> Path:
         return self.root / split
@@ -83,7 +86,8 @@ class PairDataModule(L.LightningDataModule):
         wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
         for split in wanted.get(stage, SPLITS) if stage else SPLITS:
             if split not in self.datasets:
-                self.datasets[split] = PairDataset(self.split_root(split), self.format, self.target)
+                self.datasets[split] = PairDataset(self.split_root(split), self.format, self.target,
+                                                   self.skip_incomplete)
 
     def image_hw(self) -> tuple[int, int]:
         self.setup("fit")

@@ -20,14 +20,16 @@ class PairDataset(Dataset):
     (use :class:`~posenet_lab.data.ChunkShuffleSampler` to keep batches inside chunks).
     """
 
-    def __init__(self, root: str | Path, format: str = "native", target: str = "mid") -> None:
+    def __init__(self, root: str | Path, format: str = "native", target: str = "mid",
+                 skip_incomplete: bool = False) -> None:
         DATA_FORMATS.get(format)  # an unknown format fails here, naming data.format and listing the formats
         if target not in TARGETS:
             raise ValueError(f"data.target={target!r} is unknown; expected one of {TARGETS}")
         self.root, self.format, self.target = Path(root), format, target
+        self.skip_incomplete = bool(skip_incomplete)
         if not self.root.exists():
             raise FileNotFoundError(f"data set folder {str(self.root)!r} does not exist")
-        pairs = open_pairs(self.root, format)  # opened once here to fail early and learn the size
+        pairs = open_pairs(self.root, format, skip_incomplete=self.skip_incomplete)  # opened once here to fail early and learn the size
         self.num_pairs = len(pairs)
         if self.num_pairs == 0:
             raise ValueError(f"data set {str(self.root)!r} holds no pairs")
@@ -41,7 +43,7 @@ class PairDataset(Dataset):
 
     def _read(self, index: int):
         if self._pairs is None:
-            self._pairs = open_pairs(self.root, self.format)
+            self._pairs = open_pairs(self.root, self.format, skip_incomplete=self.skip_incomplete)
         if self.chunk_size == 1:
             return self._pairs.pair(index)
         chunk = index // self.chunk_size
