@@ -9,6 +9,8 @@ cheapest read together; 1 when reading pairs one by one costs nothing more).
 
 from __future__ import annotations
 
+import inspect
+
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -123,4 +125,9 @@ def open_pairs(root: str | Path, format: str = "native", where: str | None = Non
     Raises:
         posenet_lab.registry.UnknownEntryError: ``format`` is not registered (the message lists the formats).
     """
-    return DATA_FORMATS.get(format, where)(root, skip_incomplete=bool(skip_incomplete))
+    reader = DATA_FORMATS.get(format, where)
+    if not skip_incomplete:
+        return reader(root)
+    if "skip_incomplete" not in inspect.signature(reader).parameters:
+        raise ValueError(f"data.format={format!r} has no skip_incomplete setting (its reader takes root alone)")
+    return reader(root, skip_incomplete=True)
