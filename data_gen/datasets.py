@@ -10,7 +10,6 @@ cheapest read together; 1 when reading pairs one by one costs nothing more).
 from __future__ import annotations
 
 import inspect
-
 from collections.abc import Sequence
 from pathlib import Path
 
