@@ -10,6 +10,8 @@ import hydra
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from posenet_lab.cli import reports_errors
+
 from . import planar
 from .datasets import NativePairs
 
@@ -42,6 +44,7 @@ def export(cfg: DictConfig) -> Path:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="data_export")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     export(cfg)
 

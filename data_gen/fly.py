@@ -25,6 +25,8 @@ from tqdm import tqdm
 
 from posenet_lab import __version__
 
+from posenet_lab.cli import reports_errors
+
 from . import render
 from .config import ConfigError
 from .flights import camera as cam
@@ -205,6 +207,7 @@ def fly(cfg: DictConfig) -> dict:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="fly")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     log.debug(OmegaConf.to_yaml(cfg))
     fly(cfg)

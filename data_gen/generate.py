@@ -20,6 +20,8 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from posenet_lab.cli import reports_errors
+
 from . import store
 from .config import identity, intrinsics_of, kill_after_chunks, validate
 from .pairs import generate_in_worker, init_worker
@@ -118,6 +120,7 @@ def generate(cfg: DictConfig) -> dict:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="generate")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     log.debug(OmegaConf.to_yaml(cfg))
     generate(cfg)

@@ -11,6 +11,7 @@ import numpy as np
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from posenet_lab.cli import reports_errors
 from posenet_lab.geometry import Intrinsics
 
 from . import store
@@ -57,6 +58,7 @@ def import_planar(cfg: DictConfig) -> Path:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="data_import")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     import_planar(cfg)
 

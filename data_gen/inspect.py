@@ -11,6 +11,7 @@ import cv2
 import hydra
 from omegaconf import DictConfig
 
+from posenet_lab.cli import reports_errors
 from posenet_lab.geometry import Intrinsics
 
 from .datasets import open_pairs
@@ -31,6 +32,7 @@ def inspect(cfg: DictConfig) -> dict:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="data_inspect")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     inspect(cfg)
 

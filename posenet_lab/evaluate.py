@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
 from posenet_lab.baselines import MATCHERS, FeatureBaseline
+from posenet_lab.cli import reports_errors
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
 from posenet_lab.metrics.evaluation import method_metrics
@@ -251,6 +252,7 @@ def _is_sweep(root: Path) -> bool:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+@reports_errors
 def main(cfg: DictConfig) -> None:
     if cfg.run:
         run_config(cfg.run)  # fails early, naming the folder, when it is not a run

@@ -20,12 +20,13 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.baselines import MATCHERS, FeatureBaseline
+from posenet_lab.cli import reports_errors
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
 from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.registry import UnknownEntryError
-from posenet_lab.runs import Run, RunError
-from posenet_lab.sequences import SequenceError, open_sequence
+from posenet_lab.runs import Run
+from posenet_lab.sequences import open_sequence
 
 log = logging.getLogger(__name__)
 
@@ -129,11 +130,9 @@ def fly(cfg: DictConfig) -> dict:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="fly_eval")
+@reports_errors
 def main(cfg: DictConfig) -> None:
-    try:
-        fly(cfg)
-    except (FlightError, SequenceError, RunError) as error:
-        raise SystemExit(f"error: {error}") from None
+    fly(cfg)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
 from omegaconf import DictConfig, OmegaConf
 
+from posenet_lab.cli import reports_errors
 from posenet_lab.configs import compose
 from posenet_lab.runs import CONFIG_FILE, export_network, load_checkpoint, network_state, write_config
 from posenet_lab.training import PoseNetModule
@@ -162,6 +163,7 @@ def train(cfg: DictConfig) -> dict:
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+@reports_errors
 def main(cfg: DictConfig) -> float | None:
     result = train(cfg)
     value = result.get("metrics", result).get("val/epe")

@@ -1,0 +1,45 @@
+"""Every command-line app reports a foreseen error as one line naming the setting or file, without a traceback
+(which ``HYDRA_FULL_ERROR=1`` brings back)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import REPO
+
+
+def run_app(module: str, *args: str, full_error: bool = False) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    if full_error:
+        env["HYDRA_FULL_ERROR"] = "1"
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=REPO, capture_output=True, text=True, env=env,
+                          timeout=1800)
+
+
+@pytest.mark.parametrize("module,args,message", [
+    ("data_gen.generate", ["data_gen.velocity.mode=spiral", "out={tmp}/data"], "data_gen.velocity.mode='spiral'"),
+    ("data_gen.inspect", ["root={tmp}/nothing"], "nothing"),
+    ("data_gen.export", ["root={tmp}/nothing", "out={tmp}/planar"], "nothing"),
+    ("data_gen.import_planar", ["root={tmp}/nothing", "out={tmp}/native"], "PoseNet_Planar folder"),
+    ("data_gen.fly", ["out={tmp}/flight", "imu.rate_hz=-5"], "imu.rate_hz"),
+    ("posenet_lab.evaluate", ["data.root={tmp}/nothing", "window=0"], "window=0"),
+    ("posenet_lab.fly", ["sequence={tmp}/nothing"], "nothing"),
+    ("posenet_lab.train", ["optimizer.warmup_steps=-1", "data.root={tmp}/data"], "optimizer.warmup_steps=-1"),
+])
+def test_a_foreseen_error_is_one_line(tmp_path, module, args, message):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args] + [f"hydra.run.dir={tmp_path / 'hydra'}"]
+    result = run_app(module, *args)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr, result.stderr[-2000:]
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: ") and message in last, result.stderr[-2000:]
+
+
+def test_hydra_full_error_shows_the_traceback(tmp_path):
+    result = run_app("posenet_lab.evaluate", f"data.root={tmp_path}/nothing", "window=0",
+                     f"hydra.run.dir={tmp_path / 'hydra'}", full_error=True)
+    assert result.returncode == 1 and "Traceback" in result.stderr and "window=0" in result.stderr
