@@ -116,8 +116,25 @@ def validate(cfg: DictConfig) -> int:
         raise ConfigError(f"workers must be >= 1 (or null for every core), got {cfg.workers}")
     if cfg.renderer not in ("cv2", "torch"):
         raise ConfigError(f"renderer={cfg.renderer!r} is unknown; use 'cv2' or 'torch'")
+    if cfg.renderer == "torch":
+        check_device(str(cfg.device), "device")
     kill_after_chunks(cfg)
     return num_pairs
+
+
+def check_device(device: str, setting: str) -> None:
+    """A torch device string that this machine can use, before anything is created on it."""
+    import torch
+
+    try:
+        parsed = torch.device(device)
+    except (RuntimeError, ValueError):
+        raise ConfigError(f"{setting}={device!r} is not a torch device; use cpu or cuda") from None
+    if parsed.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(f"{setting}={device!r}, but this torch has no usable CUDA device "
+                          "(torch.cuda.is_available() is False); use device=cpu or renderer=cv2")
+    if parsed.type == "cuda" and parsed.index is not None and parsed.index >= torch.cuda.device_count():
+        raise ConfigError(f"{setting}={device!r}, but this machine has {torch.cuda.device_count()} CUDA device(s)")
 
 
 def kill_after_chunks(cfg: DictConfig) -> int | None:

@@ -147,6 +147,8 @@ def test_imu_at_rest_reads_minus_g_along_body_down_plus_noise(tmp_path):
         ("flight=figure8 flight.terms.0.period_s=2", "limits.max_tilt_deg"),
         ("format=uzh_fpv uzh_fpv.distortion_coeffs=[0.1]", "uzh_fpv.distortion_coeffs"),
         ("format=euroc camera=tilted45 flight=figure8", "render.max_ray_angle_deg"),
+        *([("render.renderer=torch render.device=cuda", "render.device='cuda', but this torch has no usable CUDA")]
+          if not torch.cuda.is_available() else []),
     ],
 )
 def test_bad_settings_fail_before_any_work_naming_the_setting(tmp_path, override, setting):

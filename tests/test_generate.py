@@ -383,3 +383,13 @@ def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_
     assert len(open_pairs(tmp_path / "planar", "posenet_planar", skip_incomplete=True)) == 5
     assert len(PairDataset(tmp_path / "planar", "posenet_planar", skip_incomplete=True)) == 5
     assert len(planar.find_pairs(tmp_path / "planar", skip_incomplete=True)) == 5
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="checks the message of a machine without CUDA")
+def test_a_cuda_renderer_without_cuda_fails_before_anything_is_created(generate_cfg, tmp_path):
+    cfg = generate_cfg("renderer=torch", "device=cuda", out=tmp_path / "data")
+    with pytest.raises(ConfigError, match="device='cuda', but this torch has no usable CUDA device"):
+        generate(cfg)
+    assert not (tmp_path / "data").exists()
+    with pytest.raises(ConfigError, match="device='gpu0' is not a torch device"):
+        generate(generate_cfg("renderer=torch", "device=gpu0", out=tmp_path / "data"))

@@ -17,7 +17,7 @@ from omegaconf.errors import MissingMandatoryValue
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.sequences.sequence import CameraModel, SequenceError
 
-from ..config import ConfigError
+from ..config import ConfigError, check_device
 from .camera import CAMERA_TILTS_DEG, cam_T_body
 from .trajectory import AXES, TERM_KINDS, YAW_MODES, States, Trajectory
 
@@ -205,7 +205,8 @@ def validate(cfg: DictConfig, check_out: bool = True) -> Plan:
     if exposure > duration:
         raise ConfigError(f"duration_s={duration} is shorter than one exposure (camera_timing.exposure_s={exposure})")
     renders = int(_number(cfg, "render.renders_per_exposure", positive=True, integer=True))
-    _choice(cfg, "render.renderer", RENDERERS)
+    if _choice(cfg, "render.renderer", RENDERERS) == "torch":
+        check_device(str(cfg.render.device), "render.device")
     ray = _number(cfg, "render.max_ray_angle_deg", positive=True)
     if ray >= 90:
         raise ConfigError(f"render.max_ray_angle_deg={ray} must be below 90 (rays at 90 deg never meet the floor)")
