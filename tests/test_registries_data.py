@@ -91,3 +91,14 @@ def test_every_procedural_kind_draws_a_grey_image():
         image = PROCEDURAL_KINDS.get(name)(np.random.default_rng(0), 40, 60)
         assert image.shape == (40, 60) and image.dtype == np.float32, name
         assert 0 <= image.min() and image.max() <= 255 and image.std() > 0, name
+
+
+def test_a_cached_split_of_other_sizes_gives_advice_that_works_for_train(tmp_path):
+    from data_gen.store import DatasetError
+    from posenet_lab.data import ensure_generated
+
+    ensure_generated("quick", tmp_path / "train", "train", seed=0, workers=1, num_pairs=4)
+    before = sorted(p.name for p in (tmp_path / "train").rglob("*"))
+    with pytest.raises(DatasetError, match="num_pairs=6\\); point data.root at another folder, or delete"):
+        ensure_generated("quick", tmp_path / "train", "train", seed=0, workers=1, num_pairs=6)
+    assert sorted(p.name for p in (tmp_path / "train").rglob("*")) == before  # the cached set is left as it was

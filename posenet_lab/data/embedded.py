@@ -21,8 +21,10 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
     naming it), a partial one is finished.
     """
     out = Path(out)
+    existing_hash = None
     try:
         group = open_native(out)
+        existing_hash = group.attrs.get("config_hash")
         done = bool(group["done"][:].all())
     except (DatasetError, FileNotFoundError, KeyError):
         done = False
@@ -32,10 +34,16 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
     if num_pairs is not None:
         overrides.append(f"num_pairs={num_pairs}")
     cfg = compose("generate", overrides)
+    _, config_hash = identity(cfg, validate(cfg))
+    if existing_hash is not None and existing_hash != config_hash:
+        # The generator's own advice (overwrite=true) is not a train setting: say what works here.
+        raise DatasetError(
+            f"{str(out)!r} holds a {split} set generated with other settings than this run asks for (data_gen="
+            f"{preset}, seed={seed}, num_pairs={num_pairs if num_pairs is not None else 'the preset split size'}); "
+            f"point data.root at another folder, or delete {str(out)!r} to have it generated anew"
+        )
     if done:
-        _, config_hash = identity(cfg, validate(cfg))
-        if group.attrs.get("config_hash") == config_hash:
-            return out
+        return out
     log.info("generating data_gen=%s split=%s into %s (cached for later runs)", preset, split, out)
     generate(cfg)
     return out
