@@ -123,13 +123,39 @@ def network_state(checkpoint: dict) -> dict:
     return {k[len("net."):]: v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
 
 
+def check_checkpoint_fits(net: nn.Module, checkpoint: dict, path: str | Path, model_name: str | None) -> None:
+    """Raise :class:`RunError` naming both models when ``checkpoint``'s network weights do not fit ``net``.
+
+    The checkpoint's model is named from its run folder's config (``<run>/checkpoints/<file>``) when it has one.
+    """
+    state, own = network_state(checkpoint), net.state_dict()
+    missing = [k for k in own if k not in state]
+    unexpected = [k for k in state if k not in own]
+    wrong = [f"{k} {tuple(state[k].shape)} for {tuple(v.shape)}" for k, v in own.items()
+             if k in state and tuple(state[k].shape) != tuple(v.shape)]
+    if not (missing or unexpected or wrong):
+        return
+    try:
+        theirs = run_config(Path(path).resolve().parents[1]).model.get("name")
+    except (RunError, IndexError):
+        theirs = None
+    details = "; ".join(filter(None, [
+        f"{len(wrong)} weight(s) of another shape (first: {wrong[0]})" if wrong else "",
+        f"{len(missing)} missing (first: {missing[0]})" if missing else "",
+        f"{len(unexpected)} unexpected (first: {unexpected[0]})" if unexpected else ""]))
+    made_by = f"model {theirs!r}" if theirs else "another model (its run's config is not beside it)"
+    raise RunError(f"checkpoint {str(path)!r} was made by {made_by}, not by model {model_name!r}: {details}")
+
+
 def load_network(run_dir: str | Path, which: str = "best") -> tuple[nn.Module, Path]:
     """The run's network with the weights of its ``which`` checkpoint, in eval mode."""
     cfg = run_config(run_dir)
     net = instantiate(cfg.model)
     path = find_checkpoint(run_dir, which)
+    checkpoint = load_checkpoint(path)
+    check_checkpoint_fits(net, checkpoint, path, cfg.model.get("name"))
     try:
-        net.load_state_dict(network_state(load_checkpoint(path)))
+        net.load_state_dict(network_state(checkpoint))
     except RuntimeError as error:
         if isinstance(error, RunError):
             raise

@@ -21,7 +21,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import compose
-from posenet_lab.runs import CONFIG_FILE, export_network, load_checkpoint, network_state, write_config
+from posenet_lab.runs import (
+    CONFIG_FILE,
+    check_checkpoint_fits,
+    export_network,
+    load_checkpoint,
+    network_state,
+    write_config,
+)
 from posenet_lab.training import PoseNetModule
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
@@ -120,8 +127,8 @@ def train(cfg: DictConfig) -> dict:
     except InstantiationException as error:
         raise ConfigError(_cause(error)) from None
     check_image_size(expected_image_hw(cfg), net, f"data={cfg.data.get('generate')}")
-    if cfg.ckpt_path is not None:
-        load_checkpoint(cfg.ckpt_path)  # a missing or corrupt checkpoint fails here, with its name
+    if cfg.ckpt_path is not None:  # a missing, corrupt or foreign checkpoint fails here, naming it (and its model)
+        check_checkpoint_fits(net, load_checkpoint(cfg.ckpt_path), cfg.ckpt_path, cfg.model.get("name"))
     callbacks = _instantiate_group(cfg.get("callbacks"))
     loggers = _instantiate_group(cfg.get("logger"))
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)

@@ -264,3 +264,12 @@ def test_the_command_line_trains_into_the_folder_hydra_prepared(tmp_path, tiny_d
     assert (tmp_path / "run" / "config.yaml").exists() and (tmp_path / "run" / ".hydra" / "config.yaml").exists()
     again = run_train("model=table1_row8", "debug=fdr", f"data.root={tiny_data}", f"hydra.run.dir={tmp_path / 'run'}")
     assert again.returncode != 0 and "already holds a run" in again.stderr
+
+
+def test_resuming_from_another_models_checkpoint_names_both_models(tmp_path, tiny_data):
+    first = Path(train(make_cfg(tmp_path / "first", tiny_data, "model=table1_row8", "debug=fdr"))["run_dir"])
+    checkpoint = first / "checkpoints" / "last.ckpt"
+    other = tmp_path / "other"
+    with pytest.raises(RunError, match=r"was made by model 'table1_row8', not by model 'table1_row1': \d+ weight"):
+        train(make_cfg(other, tiny_data, "model=table1_row1", "debug=fdr", f"ckpt_path={checkpoint}"))
+    assert not (other / "run" / "checkpoints").exists()
