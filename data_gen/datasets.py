@@ -72,12 +72,20 @@ class PlanarPairs:
     def __init__(self, root: str | Path, skip_incomplete: bool = False):
         self.root = Path(root)
         self.bases = planar.find_pairs(root, skip_incomplete)
+        self._image_hw: tuple[int, int] | None = None  # the first pair's: every pair must match it
 
     def __len__(self) -> int:
         return len(self.bases)
 
     def pair(self, index: int):
-        return planar.read_pair(self.bases[index])
+        img1, img2, poses = planar.read_pair(self.bases[index])
+        if self._image_hw is None:
+            self._image_hw = planar.read_pair(self.bases[0])[0].shape if index else img1.shape
+        if img1.shape != self._image_hw:
+            raise ValueError(f"{self.bases[index]}-img_1/2.png are {img1.shape[0]}x{img1.shape[1]} but the first "
+                             f"pair ({self.bases[0].name}) is {self._image_hw[0]}x{self._image_hw[1]}: every pair of "
+                             "a data set must have the same image size")
+        return img1, img2, poses
 
     def batch(self, start: int, stop: int):
         pairs = [self.pair(i) for i in range(start, min(stop, len(self)))]

@@ -393,3 +393,23 @@ def test_a_cuda_renderer_without_cuda_fails_before_anything_is_created(generate_
     assert not (tmp_path / "data").exists()
     with pytest.raises(ConfigError, match="device='gpu0' is not a torch device"):
         generate(generate_cfg("renderer=torch", "device=gpu0", out=tmp_path / "data"))
+
+
+def test_a_planar_pair_of_another_size_is_named(generate_cfg, tmp_path):
+    from data_gen.datasets import open_pairs
+    from data_gen.export import export
+    from posenet_lab.data import PairDataset
+
+    cfg = generate_cfg("num_pairs=4")
+    generate(cfg)
+    folder = export(compose_config("data_export", [f"root={cfg.out}", f"out={tmp_path / 'planar'}", "progress=false"]))
+    small = sorted(folder.glob("*-img_1.png"))[2]
+    for k in (1, 2):
+        path = Path(str(small).replace("-img_1.png", f"-img_{k}.png"))
+        Image.fromarray(np.asarray(Image.open(path))[:112, :160]).save(path)
+    pairs = open_pairs(tmp_path / "planar", "posenet_planar")
+    with pytest.raises(ValueError, match=f"{small.name[:-len('-img_1.png')]}.* are 112x160 but the first pair .* is 224x320"):
+        pairs.batch(0, 4)
+    dataset = PairDataset(tmp_path / "planar", "posenet_planar")
+    with pytest.raises(ValueError, match="are 112x160 but the first pair"):
+        dataset[2]
