@@ -96,34 +96,38 @@ def create_or_resume(
                 f", this one {config_hash}); pass overwrite=true to replace it or choose another out="
             )
         shutil.rmtree(root)
-    group = zarr.open_group(str(root), mode="w")
-    height, width = image_hw
-    compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
-    for name in ("img1", "img2"):
-        group.create_array(
-            name, shape=(num_pairs, height, width), chunks=(chunk_size, height, width), dtype="uint8",
-            compressors=compressor, fill_value=0,
+    try:
+        group = zarr.open_group(str(root), mode="w")
+        height, width = image_hw
+        compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+        for name in ("img1", "img2"):
+            group.create_array(
+                name, shape=(num_pairs, height, width), chunks=(chunk_size, height, width), dtype="uint8",
+                compressors=compressor, fill_value=0,
+            )
+        for name, (shape, dtype) in _ARRAYS.items():
+            group.create_array(
+                name, shape=(num_pairs, *shape), chunks=(chunk_size, *shape), dtype=dtype, compressors=compressor,
+                fill_value=0,
+            )
+        group.create_array("texture", shape=(num_pairs,), chunks=(chunk_size,), dtype=str)
+        group.create_array("done", shape=(num_pairs,), chunks=(chunk_size,), dtype="bool", fill_value=False)
+        group.attrs.update(
+            {
+                "format": FORMAT,
+                "format_version": FORMAT_VERSION,
+                "package_version": __version__,
+                "config": config,
+                "config_hash": config_hash,
+                "num_pairs": num_pairs,
+                "chunk_size": chunk_size,
+                "image_size": [height, width],
+                "intrinsics": intrinsics,
+            }
         )
-    for name, (shape, dtype) in _ARRAYS.items():
-        group.create_array(
-            name, shape=(num_pairs, *shape), chunks=(chunk_size, *shape), dtype=dtype, compressors=compressor,
-            fill_value=0,
-        )
-    group.create_array("texture", shape=(num_pairs,), chunks=(chunk_size,), dtype=str)
-    group.create_array("done", shape=(num_pairs,), chunks=(chunk_size,), dtype="bool", fill_value=False)
-    group.attrs.update(
-        {
-            "format": FORMAT,
-            "format_version": FORMAT_VERSION,
-            "package_version": __version__,
-            "config": config,
-            "config_hash": config_hash,
-            "num_pairs": num_pairs,
-            "chunk_size": chunk_size,
-            "image_size": [height, width],
-            "intrinsics": intrinsics,
-        }
-    )
+    except OSError as error:  # a read-only or full disk: name the setting, not zarr's internals
+        raise DatasetError(f"out={str(root)!r} cannot be written ({error.strerror or error}); choose a "
+                           "writable out=") from None
     return group
 
 

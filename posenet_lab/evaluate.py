@@ -120,7 +120,11 @@ def evaluate(cfg: DictConfig) -> dict:
     run_dir = Path(cfg.run) if cfg.run else None
     name = cfg.data.name or dataset_name(root)
     out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise EvaluationError(f"cannot write the evaluation into {str(out)!r} ({error.strerror or error})"
+                              + ("" if cfg.out else "; the run folder may be read-only: pass out=DIR")) from None
 
     runner, net, checkpoint = None, None, None
     if run_dir is not None:

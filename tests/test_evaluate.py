@@ -119,6 +119,14 @@ def test_bad_counts_fail_before_any_work(sharp_and_blurry, tmp_path, override, m
     assert not (tmp_path / "out").exists()
 
 
+def test_an_unwritable_out_is_named_before_any_work(sharp_and_blurry, tmp_path):
+    sharp, _ = sharp_and_blurry
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    with pytest.raises(EvaluationError, match="cannot write the evaluation into .*a_file/eval"):
+        evaluate(eval_cfg(f"data.root={sharp}", "baselines=[orb]", f"out={blocker / 'eval'}"))
+
+
 def test_one_baseline_name_without_brackets_is_a_list_of_one(sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
     result = evaluate(eval_cfg(f"data.root={sharp}", "baselines=orb", f"out={tmp_path}", "data.limit=4", "plots=false"))

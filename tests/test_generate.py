@@ -413,3 +413,12 @@ def test_a_planar_pair_of_another_size_is_named(generate_cfg, tmp_path):
     dataset = PairDataset(tmp_path / "planar", "posenet_planar")
     with pytest.raises(ValueError, match="are 112x160 but the first pair"):
         dataset[2]
+
+
+def test_an_unwritable_out_is_named(generate_cfg, tmp_path):
+    """(Tests run as root, whom permissions do not stop: a path below a file is unwritable for everyone.)"""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    with pytest.raises(store.DatasetError, match="a_file/data' cannot be written .*choose a writable out="):
+        generate(generate_cfg(out=blocker / "data"))
+    assert blocker.read_text() == "not a folder"
