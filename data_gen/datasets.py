@@ -35,6 +35,7 @@ class NativePairs:
         self.group = store.open_native(root)
         self.num_pairs = int(self.group.attrs["num_pairs"])
         self.chunk_size = int(self.group.attrs["chunk_size"])
+        self._local, self._checked = self.root.is_dir(), set()
         self.done = self.group["done"][:] if self.num_pairs else np.zeros(0, bool)
         if not self.done.all():
             raise store.DatasetError(
@@ -45,11 +46,23 @@ class NativePairs:
     def __len__(self) -> int:
         return self.num_pairs
 
+    def _check(self, start: int, stop: int) -> None:
+        """Check the chunk files a read of pairs ``start:stop`` touches, once each (see :func:`store.check_chunk`)."""
+        if not self._local:
+            return
+        for chunk in range(start // self.chunk_size, (max(stop, start + 1) - 1) // self.chunk_size + 1):
+            if chunk not in self._checked:
+                for array in ("img1", "img2", "poses"):
+                    store.check_chunk(self.root, array, chunk)
+                self._checked.add(chunk)
+
     def pair(self, index: int):
+        self._check(index, index + 1)
         g = self.group
         return g["img1"][index], g["img2"][index], g["poses"][index]
 
     def batch(self, start: int, stop: int):
+        self._check(start, min(stop, self.num_pairs))
         g = self.group
         return g["img1"][start:stop], g["img2"][start:stop], g["poses"][start:stop]
 

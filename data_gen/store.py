@@ -45,6 +45,11 @@ _ARRAYS = {
 }
 
 
+# Arrays written with the Blosc codec, and their number of dimensions (the chunk files' paths depend on it).
+BLOSC_ARRAYS = {"img1": 3, "img2": 3, **{name: 1 + len(shape) for name, (shape, _) in _ARRAYS.items()}}
+_BLOSC_HEADER = 16  # Blosc1 frame header: version, versionlz, flags, typesize, nbytes, blocksize, cbytes (uint32 LE)
+
+
 def config_digest(config: dict) -> str:
     """Short stable hash of a JSON-able config: two data sets with the same digest hold the same bytes."""
     return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:16]
@@ -52,6 +57,40 @@ def config_digest(config: dict) -> str:
 
 class DatasetError(ValueError):
     """A data set folder that is missing, of another format, or made with another config."""
+
+
+class CorruptChunkError(DatasetError):
+    """A chunk file whose length is not the one its own header states (a truncated or damaged copy)."""
+
+
+def chunk_file(root: str | Path, array: str, chunk: int) -> Path:
+    """The file of chunk ``chunk`` (along the pairs) of ``array`` in a local data set (zarr v3's ``c/...`` keys)."""
+    return Path(root, array, "c", str(chunk), *["0"] * (BLOSC_ARRAYS[array] - 1))
+
+
+def check_chunk(root: str | Path, array: str, chunk: int) -> None:
+    """Check a Blosc chunk file against its header before anything decodes it.
+
+    Blosc trusts the lengths in its header: a truncated chunk (a copy cut short) can crash the whole process
+    inside the decoder instead of raising. A chunk that was never written is fine (zarr reads its fill value).
+
+    Raises:
+        CorruptChunkError: naming the file, the array and both lengths.
+    """
+    path = chunk_file(root, array, chunk)
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        return
+    with open(path, "rb") as file:
+        header = file.read(_BLOSC_HEADER)
+    stated = int.from_bytes(header[12:16], "little") if len(header) == _BLOSC_HEADER else None
+    if stated != size:
+        raise CorruptChunkError(
+            f"chunk {str(path)!r} of array {array!r} is corrupt: the file holds {size} bytes but its header says "
+            f"{stated if stated is not None else 'nothing (shorter than a header)'}; copy the data set again or "
+            "generate it anew (python -m data_gen.verify root=... lists every bad chunk)"
+        )
 
 
 def is_native(root: str | Path) -> bool:

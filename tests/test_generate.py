@@ -422,3 +422,33 @@ def test_an_unwritable_out_is_named(generate_cfg, tmp_path):
     with pytest.raises(store.DatasetError, match="a_file/data' cannot be written .*choose a writable out="):
         generate(generate_cfg(out=blocker / "data"))
     assert blocker.read_text() == "not a folder"
+
+
+def test_a_truncated_chunk_is_named_not_decoded(generate_cfg, tmp_path):
+    """A copy cut short used to crash the process inside Blosc (exit 139): the chunk is checked against its own
+    header first, by every reader, and data_gen.verify lists it (issue 13 item 1)."""
+    from data_gen.inspect import inspect
+    from data_gen.verify import main as verify_main
+    from data_gen.verify import verify
+    from posenet_lab.data import PairDataset
+
+    cfg = generate_cfg("num_pairs=8", "chunk_size=4")
+    generate(cfg)
+    assert verify(cfg.out) == [] and verify_main([f"root={cfg.out}"]) == 0
+    chunk = store.chunk_file(cfg.out, "img1", 1)
+    data = chunk.read_bytes()
+    chunk.write_bytes(data[: len(data) // 2])
+    message = f"chunk '{chunk}' of array 'img1' is corrupt: the file holds {len(data) // 2} bytes but its header"
+    dataset = PairDataset(cfg.out, "native")
+    assert dataset[0]["img1"].shape == (1, 224, 320)  # the whole chunk 0 still reads
+    with pytest.raises(store.CorruptChunkError, match=message):
+        dataset[5]
+    with pytest.raises(store.CorruptChunkError, match=message):
+        inspect(compose_config("data_inspect", [f"root={cfg.out}", f"out={tmp_path / 'stats'}"]))
+    problems = verify(cfg.out)
+    assert len(problems) == 1 and "img1" in problems[0] and verify_main([f"root={cfg.out}"]) == 1
+    # The command line: one line and exit 1, not a segmentation fault (139).
+    result = subprocess.run([sys.executable, "-m", "data_gen.inspect", f"root={cfg.out}", f"out={tmp_path / 's2'}",
+                             f"hydra.run.dir={tmp_path / 'hydra'}"], cwd=REPO, capture_output=True, text=True,
+                            timeout=1800)
+    assert result.returncode == 1 and "is corrupt" in result.stderr.strip().splitlines()[-1]
