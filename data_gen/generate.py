@@ -45,6 +45,12 @@ def generate(cfg: DictConfig) -> dict:
     intrinsics = intrinsics_of(cfg.data_gen)
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
     config, config_hash = identity(cfg, num_pairs)
+    with store.writer_lock(cfg.out):  # one writer per data set: a second run on the same out= is refused
+        return _fill(cfg, num_pairs, kill_after, intrinsics, textures, config, config_hash)
+
+
+def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, config: dict, config_hash: str) -> dict:
+    """Create or resume the data set at ``cfg.out`` and generate its pending chunks (under the writer lock)."""
     chunk_size = int(cfg.chunk_size)
     group = store.create_or_resume(
         cfg.out, config, config_hash, num_pairs, chunk_size, (intrinsics.height, intrinsics.width),

@@ -22,7 +22,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -91,6 +94,70 @@ def check_chunk(root: str | Path, array: str, chunk: int) -> None:
             f"{stated if stated is not None else 'nothing (shorter than a header)'}; copy the data set again or "
             "generate it anew (python -m data_gen.verify root=... lists every bad chunk)"
         )
+
+
+@contextmanager
+def writer_lock(root: str | Path):
+    """Hold ``.<name>.lock`` beside the data set while writing it; a lock of a live process is an error naming
+    it, one left by a process that died (killed, out of memory) is taken over.
+
+    Raises:
+        DatasetError: another live process writes ``root``.
+    """
+    root = Path(root)
+    lock = root.parent / f".{root.name}.lock"
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise DatasetError(f"out={str(root)!r} cannot be written ({error.strerror or error}); choose a writable "
+                           "out=") from None
+    while True:
+        try:
+            descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            owner = _lock_owner(lock)
+            if owner is None and _age_s(lock) < 5.0:  # just created: its writer is about to write its pid
+                time.sleep(0.05)
+                continue
+            if owner is not None and owner != os.getpid() and _alive(owner):
+                raise DatasetError(
+                    f"out={str(root)!r} is being written by process {owner} (lock {str(lock)!r}); wait for it to "
+                    "finish, or choose another out= (remove the lock only if that process is gone)"
+                ) from None
+            lock.unlink(missing_ok=True)  # stale: its writer died
+            continue
+        with os.fdopen(descriptor, "w") as file:
+            file.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        if _lock_owner(lock) == os.getpid():
+            lock.unlink(missing_ok=True)
+
+
+def _lock_owner(lock: Path) -> int | None:
+    try:
+        return int(lock.read_text().strip())
+    except (FileNotFoundError, ValueError):
+        return None
+
+
+def _age_s(path: Path) -> float:
+    try:
+        return time.time() - path.stat().st_mtime
+    except FileNotFoundError:
+        return 0.0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # it exists, under another user
+    return True
 
 
 def is_native(root: str | Path) -> bool:

@@ -452,3 +452,19 @@ def test_a_truncated_chunk_is_named_not_decoded(generate_cfg, tmp_path):
                              f"hydra.run.dir={tmp_path / 'hydra'}"], cwd=REPO, capture_output=True, text=True,
                             timeout=1800)
     assert result.returncode == 1 and "is corrupt" in result.stderr.strip().splitlines()[-1]
+
+
+def test_a_second_writer_on_the_same_out_is_refused_and_a_dead_ones_lock_is_taken_over(generate_cfg, tmp_path):
+    cfg = generate_cfg(out=tmp_path / "data")
+    lock = tmp_path / ".data.lock"
+    writer = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])  # a live process id
+    try:
+        lock.write_text(str(writer.pid))
+        with pytest.raises(store.DatasetError, match=f"is being written by process {writer.pid}"):
+            generate(cfg)
+        assert not (tmp_path / "data").exists()
+    finally:
+        writer.kill()
+        writer.wait()
+    generate(cfg)  # the same lock, its process gone: taken over
+    assert not lock.exists() and len(NativePairs(cfg.out)) == 8
