@@ -201,9 +201,12 @@ def create_or_resume(
                 f"out={str(root)!r} holds a data set made with another config (hash {group.attrs.get('config_hash')}"
                 f", this one {config_hash}); pass overwrite=true to replace it or choose another out="
             )
-        shutil.rmtree(root)
+        # overwrite: delete what this format wrote (its arrays and zarr.json), not other files in the folder
+        for name in list(group.keys()):
+            shutil.rmtree(root / name, ignore_errors=True)
+        (root / "zarr.json").unlink(missing_ok=True)
     try:
-        group = zarr.open_group(str(root), mode="w")
+        group = zarr.open_group(str(root), mode="a")  # "w" would empty the whole folder
         height, width = image_hw
         compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
         for name in ("img1", "img2"):

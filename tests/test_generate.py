@@ -74,8 +74,10 @@ def test_other_config_refused_unless_overwrite(generate_cfg, tmp_path):
     with pytest.raises(store.DatasetError, match="another config"):
         generate(generate_cfg("seed=3", out=out))
     assert read_all(out)["done"].all()  # nothing lost
+    (out / "notes.txt").write_text("mine")  # not the generator's: overwrite=true must leave it
     generate(generate_cfg("seed=3", "overwrite=true", out=out))
     assert zarr.open_group(str(out), mode="r").attrs["config"]["seed"] == 3
+    assert (out / "notes.txt").read_text() == "mine" and read_all(out)["done"].all()
 
 
 def test_never_writes_into_a_foreign_folder(generate_cfg, tmp_path):
