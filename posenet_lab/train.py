@@ -145,7 +145,8 @@ def train(cfg: DictConfig) -> dict:
     check_image_size(datamodule.datasets["train"].image_hw, net, f"data.root={cfg.data.root}")
 
     trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.ckpt_path, weights_only=True)
-    checkpoint = next((c for c in trainer.checkpoint_callbacks if isinstance(c, ModelCheckpoint)), None)
+    checkpoints = [c for c in trainer.checkpoint_callbacks if isinstance(c, ModelCheckpoint)]
+    checkpoint = next((c for c in checkpoints if c.monitor), checkpoints[0] if checkpoints else None)  # the best
     best = (checkpoint.best_model_path or checkpoint.last_model_path) if checkpoint else ""
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if torch.is_tensor(v) and v.numel() == 1}
     if cfg.get("test") and not trainer.fast_dev_run and best:

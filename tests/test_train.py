@@ -267,9 +267,34 @@ def test_the_command_line_trains_into_the_folder_hydra_prepared(tmp_path, tiny_d
 
 
 def test_resuming_from_another_models_checkpoint_names_both_models(tmp_path, tiny_data):
-    first = Path(train(make_cfg(tmp_path / "first", tiny_data, "model=table1_row8", "debug=fdr"))["run_dir"])
+    first = Path(train(make_cfg(tmp_path / "first", tiny_data, "model=table1_row8",
+                                *short("export=false", "test=false")))["run_dir"])
     checkpoint = first / "checkpoints" / "last.ckpt"
     other = tmp_path / "other"
     with pytest.raises(RunError, match=r"was made by model 'table1_row8', not by model 'table1_row1': \d+ weight"):
         train(make_cfg(other, tiny_data, "model=table1_row1", "debug=fdr", f"ckpt_path={checkpoint}"))
     assert not (other / "run" / "checkpoints").exists()
+
+
+def test_a_run_killed_mid_epoch_resumes_to_the_same_weights(tmp_path, tiny_data):
+    """SIGKILL in epoch 2 (step 6 of 8), resume from last.ckpt (end of epoch 1): the final weights are bitwise
+    those of the same run uninterrupted (CPU, deterministic algorithms, same seed)."""
+    common = ["model=table1_row8", f"data.root={tiny_data}",
+              f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2",
+              "data.num_workers=0", "callbacks=no_progress", "logger=csv", "trainer.enable_progress_bar=false",
+              "trainer.accelerator=cpu", "trainer.deterministic=true", "trainer.max_epochs=2",
+              "trainer.limit_train_batches=4", "trainer.limit_val_batches=1", "export=false", "test=false", "seed=7"]
+    whole = run_train(*common, f"hydra.run.dir={tmp_path / 'whole'}")
+    assert whole.returncode == 0, whole.stderr[-3000:]
+    killed = run_train(*common, f"hydra.run.dir={tmp_path / 'killed'}",
+                       "+callbacks.kill._target_=posenet_lab.training.faults.KillAtStep", "+callbacks.kill.step=6")
+    assert killed.returncode == -9, killed.stderr[-3000:]
+    last = tmp_path / "killed" / "checkpoints" / "last.ckpt"
+    assert torch.load(last, weights_only=True)["global_step"] == 4  # the end of epoch 1: step 6 was lost
+    resumed = run_train(*common, f"hydra.run.dir={tmp_path / 'killed'}", f"ckpt_path={last}")
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    final = {name: torch.load(tmp_path / name / "checkpoints" / "last.ckpt", weights_only=True)
+             for name in ("whole", "killed")}
+    assert final["whole"]["global_step"] == final["killed"]["global_step"] == 8
+    for key, value in final["whole"]["state_dict"].items():
+        assert torch.equal(value, final["killed"]["state_dict"][key]), key
