@@ -24,7 +24,6 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from posenet_lab import __version__
-
 from posenet_lab.cli import reports_errors
 
 from . import render

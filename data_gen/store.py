@@ -109,8 +109,7 @@ def writer_lock(root: str | Path):
     try:
         lock.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise DatasetError(f"out={str(root)!r} cannot be written ({error.strerror or error}); choose a writable "
-                           "out=") from None
+        raise _unwritable(root, error) from None
     while True:
         try:
             descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
@@ -134,6 +133,10 @@ def writer_lock(root: str | Path):
     finally:
         if _lock_owner(lock) == os.getpid():
             lock.unlink(missing_ok=True)
+
+
+def _unwritable(root: Path, error: OSError) -> DatasetError:
+    return DatasetError(f"out={str(root)!r} cannot be written ({error.strerror or error}); choose a writable out=")
 
 
 def _lock_owner(lock: Path) -> int | None:
@@ -235,8 +238,7 @@ def create_or_resume(
             }
         )
     except OSError as error:  # a read-only or full disk: name the setting, not zarr's internals
-        raise DatasetError(f"out={str(root)!r} cannot be written ({error.strerror or error}); choose a "
-                           "writable out=") from None
+        raise _unwritable(root, error) from None
     return group
 
 

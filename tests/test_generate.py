@@ -410,7 +410,8 @@ def test_a_planar_pair_of_another_size_is_named(generate_cfg, tmp_path):
         path = Path(str(small).replace("-img_1.png", f"-img_{k}.png"))
         Image.fromarray(np.asarray(Image.open(path))[:112, :160]).save(path)
     pairs = open_pairs(tmp_path / "planar", "posenet_planar")
-    with pytest.raises(ValueError, match=f"{small.name[:-len('-img_1.png')]}.* are 112x160 but the first pair .* is 224x320"):
+    name = small.name[: -len("-img_1.png")]
+    with pytest.raises(ValueError, match=f"{name}.* are 112x160 but the first pair .* is 224x320"):
         pairs.batch(0, 4)
     dataset = PairDataset(tmp_path / "planar", "posenet_planar")
     with pytest.raises(ValueError, match="are 112x160 but the first pair"):

@@ -29,7 +29,8 @@ class PairDataset(Dataset):
         self.skip_incomplete = bool(skip_incomplete)
         if not self.root.exists():
             raise FileNotFoundError(f"data set folder {str(self.root)!r} does not exist")
-        pairs = open_pairs(self.root, format, skip_incomplete=self.skip_incomplete)  # opened once here to fail early and learn the size
+        # opened once here to fail early and learn the size
+        pairs = open_pairs(self.root, format, skip_incomplete=self.skip_incomplete)
         self.num_pairs = len(pairs)
         if self.num_pairs == 0:
             raise ValueError(f"data set {str(self.root)!r} holds no pairs")
