@@ -12,7 +12,6 @@ import multiprocessing as mp
 import os
 import signal
 import time
-from collections import Counter
 
 import cv2
 import hydra
@@ -61,7 +60,6 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, con
     todo = sum(len(w) for w in work)
     workers = min(int(cfg.workers or os.cpu_count() or 1), max(1, len(work)))
 
-    rejected, horizon, skipped = 0, 0, Counter()
     start_time = time.perf_counter()
     bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)
     if workers == 1:
@@ -79,9 +77,6 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, con
         for written, result in enumerate(results, start=1):  # each result arrives once its chunk is written
             if first_chunk is None:
                 first_chunk = (time.perf_counter(), result.pairs)
-            rejected += result.rejected_texture_poor
-            horizon += result.rejected_horizon
-            skipped.update(result.skipped_files)
             bar.update(result.pairs)
             if written == kill_after:
                 kill_run()
@@ -103,6 +98,14 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, con
     if first_chunk is not None and todo > first_chunk[1] and end_time > first_chunk[0]:
         steady = round((todo - first_chunk[1]) / (end_time - first_chunk[0]), 2)
 
+    logs, unlogged = store.read_chunk_logs(group)  # the whole data set's counts, resumed or not
+    rejected = sum(log["rejected_texture_poor"] for log in logs)
+    horizon = sum(log["rejected_horizon"] for log in logs)
+    skipped: dict[str, set[str]] = {}
+    for log in logs:
+        for reason, paths in log["skipped_texture_files"].items():
+            skipped.setdefault(reason, set()).update(paths)
+    skipped_counts = {reason: len(paths) for reason, paths in sorted(skipped.items())}
     summary = {
         "out": str(cfg.out),
         "num_pairs": num_pairs,
@@ -114,13 +117,15 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, con
         "workers": workers,
         "rejected_texture_poor": rejected,
         "rejected_horizon": horizon,
-        "skipped_texture_files": dict(skipped),
+        "skipped_texture_files": skipped_counts,  # distinct files per reason, over the whole data set
+        "chunks_without_log": unlogged,  # chunks written by a version without chunk logs: not in the counts
     }
     group.attrs["summary"] = summary
     print(
         f"data_gen: {num_pairs} pairs in {summary['out']} ({todo} generated now, {num_pairs - todo} already done) "
         f"in {elapsed:.1f} s ({summary['pairs_per_s']} pairs/s, {workers} workers); rejected texture-poor: "
-        f"{rejected}; horizon in view: {horizon}; skipped texture files: {dict(skipped) or 0}"
+        f"{rejected}; horizon in view: {horizon}; skipped texture files: {skipped_counts or 0}"
+        + (f" (not counted: {unlogged} chunks written by an older version)" if unlogged else "")
     )
     return summary
 

@@ -52,7 +52,7 @@ def import_planar(cfg: DictConfig) -> Path:
                     texture=str(pairs.bases[index].relative_to(pairs.root)), seed_key=np.full(4, -1),
                 )
             )
-        store.write_chunk(group, c * chunk, records)
+        store.write_chunk(group, c * chunk, records, {"imported": len(records)})
     print(f"data_gen.import_planar: {len(pairs)} pairs from {cfg.root} written to {cfg.out}")
     return Path(cfg.out)
 

@@ -7,7 +7,6 @@ index, never by the number of workers), so the same command writes the same byte
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass, field
 
 import cv2
@@ -43,7 +42,15 @@ class ChunkResult:
     pairs: int = 0
     rejected_texture_poor: int = 0
     rejected_horizon: int = 0
-    skipped_files: Counter = field(default_factory=Counter)
+    skipped_files: dict[str, set[str]] = field(default_factory=dict)  # reason -> the distinct files skipped
+
+    def log(self) -> dict:
+        """What the data set keeps of this chunk (``store.write_chunk``): counts, and each skipped file once."""
+        return {
+            "rejected_texture_poor": self.rejected_texture_poor,
+            "rejected_horizon": self.rejected_horizon,
+            "skipped_texture_files": {reason: sorted(paths) for reason, paths in sorted(self.skipped_files.items())},
+        }
 
 
 def mean_gradient(image: np.ndarray) -> float:
@@ -89,7 +96,7 @@ class PairGenerator:
                     raise RuntimeError(
                         f"sample {index}: no usable pair after {max_attempts} attempts; lower "
                         f"data_gen.rejection.min_mean_gradient or check the textures (skipped so far: "
-                        f"{dict(result.skipped_files)})"
+                        f"{ {reason: len(paths) for reason, paths in result.skipped_files.items()} })"
                     )
                 else:
                     retry.append((index, attempt + 1))
@@ -109,7 +116,7 @@ class PairGenerator:
             try:
                 yield self._render_pair(index, attempt, rng, motion, n, n_int, poses, result)
             except UnreadableTexture as err:
-                result.skipped_files[err.reason] += 1
+                result.skipped_files.setdefault(err.reason, set()).add(err.path)
                 yield None
             except render.HorizonInView:
                 result.rejected_horizon += 1
@@ -178,6 +185,6 @@ def generate_in_worker(indices) -> ChunkResult:
     """Generate one chunk and write it (compression runs in the workers, in parallel); returns the counts."""
     generator, group = _WORKER
     result = generator.generate(indices)
-    store.write_chunk(group, result.records[0].index, result.records)
+    store.write_chunk(group, result.records[0].index, result.records, result.log())
     return ChunkResult(records=[], pairs=len(result.records), rejected_texture_poor=result.rejected_texture_poor,
                        rejected_horizon=result.rejected_horizon, skipped_files=result.skipped_files)

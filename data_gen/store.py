@@ -11,11 +11,13 @@ Arrays (``N`` pairs, chunked along the first axis by ``chunk_size``)::
     mean_gradient     (N, 2)     float32 texture measure of both images
     seed_key          (N, 4)     int64   [seed, split stream, index, attempt]: reproduces the sample
     texture           (N,)       str     texture source of each plane
+    chunk_log         (chunks,)  str     per chunk, JSON: its rejected draws and the texture files it skipped
     done              (N,)       bool    written last, per chunk: a chunk is complete when its flags are set
 
 Attributes: ``format``, ``format_version``, ``package_version``, ``config`` (the resolved generation config),
 ``config_hash``, ``num_pairs``, ``chunk_size``, ``image_size`` ``[H, W]``, ``intrinsics`` and, once complete,
-``summary``. Many DataLoader workers can read it at once; any zarr store (local, shared, object) works.
+``summary`` (its counts come from every chunk's ``chunk_log``, so a resumed run reports the whole data set).
+Many DataLoader workers can read it at once; any zarr store (local, shared, object) works.
 """
 
 from __future__ import annotations
@@ -198,6 +200,8 @@ def create_or_resume(
             )
         group = zarr.open_group(str(root), mode="r+")
         if group.attrs.get("config_hash") == config_hash:
+            if "chunk_log" not in group:  # written before chunk logs existed: its old chunks' counts are unknown
+                _create_chunk_log(group, num_pairs, chunk_size)
             return group
         if not overwrite:
             raise DatasetError(
@@ -223,6 +227,7 @@ def create_or_resume(
                 fill_value=0,
             )
         group.create_array("texture", shape=(num_pairs,), chunks=(chunk_size,), dtype=str)
+        _create_chunk_log(group, num_pairs, chunk_size)
         group.create_array("done", shape=(num_pairs,), chunks=(chunk_size,), dtype="bool", fill_value=False)
         group.attrs.update(
             {
@@ -242,6 +247,22 @@ def create_or_resume(
     return group
 
 
+def _create_chunk_log(group: zarr.Group, num_pairs: int, chunk_size: int) -> None:
+    """One string per storage chunk, each in its own file: workers writing different chunks never share one."""
+    group.create_array("chunk_log", shape=(-(-num_pairs // chunk_size),), chunks=(1,), dtype=str)
+
+
+def read_chunk_logs(group: zarr.Group) -> tuple[list[dict], int]:
+    """The logs (dicts) of the finished chunks, and how many finished chunks have none (an older version wrote
+    them)."""
+    chunk_size = int(group.attrs["chunk_size"])
+    done = group["done"][:]
+    logs = group["chunk_log"][:] if "chunk_log" in group else [""] * -(-len(done) // chunk_size)
+    finished = [c for c in range(len(logs)) if done[c * chunk_size : (c + 1) * chunk_size].all()]
+    known = [json.loads(logs[c]) for c in finished if logs[c]]
+    return known, len(finished) - len(known)
+
+
 def open_for_chunks(root: str | Path) -> zarr.Group:
     """Open an existing data set for :func:`write_chunk` (one writer per chunk, any number of processes)."""
     return zarr.open_group(str(root), mode="r+")
@@ -254,12 +275,14 @@ def pending_chunks(group: zarr.Group) -> list[int]:
     return [c for c in range(-(-num_pairs // chunk_size)) if not done[c * chunk_size : (c + 1) * chunk_size].all()]
 
 
-def write_chunk(group: zarr.Group, start: int, records) -> None:
-    """Write consecutive records starting at ``start``; the ``done`` flags go last."""
+def write_chunk(group: zarr.Group, start: int, records, log: dict) -> None:
+    """Write consecutive records starting at ``start`` (a chunk's start) and the chunk's ``log``; the ``done``
+    flags go last."""
     stop = start + len(records)
     group["img1"][start:stop] = np.stack([r.img1 for r in records])
     group["img2"][start:stop] = np.stack([r.img2 for r in records])
     for name in _ARRAYS:
         group[name][start:stop] = np.stack([np.asarray(getattr(r, name)) for r in records])
     group["texture"][start:stop] = np.array([r.texture for r in records])
+    group["chunk_log"][start // int(group.attrs["chunk_size"])] = json.dumps(log, sort_keys=True)
     group["done"][start:stop] = True

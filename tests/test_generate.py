@@ -132,8 +132,32 @@ def test_texture_folder_reads_every_kind_and_skips_bad_files(generate_cfg, tmp_p
     used = set(read_all(cfg.out)["texture"])
     assert used <= {"nested/grey.png", "nested/rgb.jpg", "nested/rgba.png", "nested/sixteen.png"}
     assert len(used) == 4
-    skipped = summary["skipped_texture_files"]
-    assert skipped.get("too_small", 0) >= 1 and sum(skipped.values()) >= 3
+    # Each bad file is counted once, however often it was drawn (7 good and bad files, 16 pairs: many draws).
+    assert summary["skipped_texture_files"] == {"too_small": 1, "truncated": 1, "unreadable": 1}
+
+
+def test_resumed_generation_reports_the_whole_data_sets_rejections(generate_cfg, tmp_path):
+    """The summary of a run that finished an interrupted data set counts every chunk's rejected draws and skipped
+    files, not only those of the chunks it generated itself."""
+    folder = tmp_path / "textures"
+    folder.mkdir()
+    noise = (np.random.default_rng(0).random((300, 400)) * 255).astype(np.uint8)
+    Image.fromarray(noise).save(folder / "good.png")
+    Image.fromarray(np.full((300, 400), 128, np.uint8)).save(folder / "flat.png")  # always texture-poor
+    (folder / "broken.png").write_bytes(b"not an image")
+    cfg = generate_cfg("textures=folder", f"textures.root={folder}", "num_pairs=16", "chunk_size=4",
+                       "data_gen.rejection.min_mean_gradient=3.0", "data_gen.rejection.max_attempts=200")
+    whole = generate(cfg)
+    assert whole["rejected_texture_poor"] > 0 and whole["skipped_texture_files"] == {"unreadable": 1}
+    group = zarr.open_group(str(cfg.out), mode="r+")
+    group["done"][8:] = False  # as if killed after two of four chunks
+    kept, _ = store.read_chunk_logs(group)
+    assert sum(log["rejected_texture_poor"] for log in kept) > 0  # the kept chunks have rejections of their own
+    resumed = generate(cfg)
+    assert resumed["generated_now"] == 8
+    for key in ("rejected_texture_poor", "rejected_horizon", "skipped_texture_files"):
+        assert resumed[key] == whole[key], key
+    assert resumed["chunks_without_log"] == 0
 
 
 def test_texture_folder_without_readable_image_fails_early(generate_cfg, tmp_path):
@@ -471,3 +495,14 @@ def test_a_second_writer_on_the_same_out_is_refused_and_a_dead_ones_lock_is_take
         writer.wait()
     generate(cfg)  # the same lock, its process gone: taken over
     assert not lock.exists() and len(NativePairs(cfg.out)) == 8
+
+
+def test_data_set_from_before_chunk_logs_resumes_and_says_what_it_cannot_count(generate_cfg):
+    import shutil
+
+    cfg = generate_cfg("num_pairs=16", "chunk_size=4")
+    generate(cfg)
+    shutil.rmtree(Path(cfg.out) / "chunk_log")  # as an older version wrote it
+    zarr.open_group(str(cfg.out), mode="r+")["done"][8:] = False
+    resumed = generate(cfg)
+    assert resumed["generated_now"] == 8 and resumed["chunks_without_log"] == 2
