@@ -17,6 +17,12 @@ start_time_s: 100.0    # the clock's reading at the start (all files share one c
 overwrite: false       # replace the contents of an existing, non-empty out folder
 progress: true
 
+vehicle:
+  # Linear rotor drag over mass (1/s): the accelerometer's x and y read -drag_per_s times the body velocity, which
+  # makes velocity observable from the IMU (posenet_lab.vio). 0 gives a drag-free vehicle (the flights of the
+  # README's Tables V and VI). Identify a real vehicle's with python -m posenet_lab.vio.drag sequence=DIR.
+  drag_per_s: 0.3
+
 camera_timing:
   fps: 30.0
   exposure_s: 0.020    # centred on each frame's timestamp; at most 1 / fps

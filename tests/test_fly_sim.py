@@ -75,10 +75,11 @@ def test_every_preset_is_flyable(preset, tmp_path):
 
 
 def test_attitude_rates_and_specific_force_agree_with_the_motion(tmp_path):
-    cfg = compose("fly", ["flight=figure8", f"out={tmp_path}", "duration_s=2", "imu.rate_hz=100"])
+    cfg = compose("fly", ["flight=figure8", f"out={tmp_path}", "duration_s=2", "imu.rate_hz=100",
+                          "vehicle.drag_per_s=0"])
     plan = fly.simulate(cfg).plan
     s = plan.states
-    # Thrust along the body's up axis: the specific force has no body x / y component.
+    # Thrust along the body's up axis and no drag: the specific force has no body x / y component.
     np.testing.assert_allclose(s.specific_force[:, :2], 0.0, atol=1e-9)
     thrust = s.acceleration - np.array([0.0, 0.0, GRAVITY])
     np.testing.assert_allclose(np.einsum("nij,nj->ni", s.world_R_body, s.specific_force), thrust, atol=1e-9)
@@ -97,6 +98,23 @@ def test_attitude_rates_and_specific_force_agree_with_the_motion(tmp_path):
     # Velocity is the position's derivative.
     p = plan.trajectory.positions
     np.testing.assert_allclose((p(s.t + dt) - p(s.t - dt)) / (2 * dt), s.velocity, atol=1e-8)
+
+
+def test_rotor_drag_is_what_the_accelerometer_reads_in_the_body_plane(tmp_path):
+    """With drag k, the specific force's body x / y are -k times the body velocity's (the drag model), its z is the
+    thrust, and the world acceleration is gravity + thrust + drag: the motion is unchanged, the attitude tilts."""
+    k = 0.4
+    base = ["flight=figure8", f"out={tmp_path}", "duration_s=3", "imu.rate_hz=100"]
+    s = fly.simulate(compose("fly", [*base, f"vehicle.drag_per_s={k}"])).plan.states
+    free = fly.simulate(compose("fly", [*base, "vehicle.drag_per_s=0"])).plan.states
+    np.testing.assert_allclose(s.position, free.position, atol=1e-12)  # the same path, flown against drag
+    body_v = np.einsum("nji,nj->ni", s.world_R_body, s.velocity)
+    np.testing.assert_allclose(s.specific_force[:, :2], -k * body_v[:, :2], atol=1e-9)
+    assert np.abs(body_v[:, :2]).max() > 1.0  # fast enough that the check means something
+    thrust = s.world_R_body[:, :, 2] * s.specific_force[:, 2:]  # along body z: -T z_b
+    drag = -k * np.einsum("nij,nj->ni", s.world_R_body[:, :, :2], body_v[:, :2])
+    np.testing.assert_allclose(np.array([0.0, 0.0, GRAVITY]) + thrust + drag, s.acceleration, atol=1e-9)
+    assert np.abs(s.tilt_deg - free.tilt_deg).max() > 1.0
 
 
 def test_imu_at_rest_reads_minus_g_along_body_down_plus_noise(tmp_path):

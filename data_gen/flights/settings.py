@@ -92,8 +92,8 @@ def _choice(cfg, key: str, choices) -> str:
     return str(value)
 
 
-def validate_flight(flight: DictConfig) -> Trajectory:
-    """Check a ``flight`` preset's settings; returns its trajectory."""
+def validate_flight(flight: DictConfig, drag_per_s: float = 0.0) -> Trajectory:
+    """Check a ``flight`` preset's settings; returns its trajectory (of a vehicle with that rotor drag)."""
     if flight is None:
         raise ConfigError("flight must be a preset (flight=hover|figure8|shuttle|flight1..flight4)")
     wrapped = OmegaConf.create({"flight": flight})
@@ -128,7 +128,7 @@ def validate_flight(flight: DictConfig) -> Trajectory:
                 _number(node, "t.sharpness", positive=True)
             except ConfigError as error:
                 raise ConfigError(str(error).replace("t.", f"{key}.", 1)) from None
-    return Trajectory.from_config(flight)
+    return Trajectory.from_config(flight, drag_per_s)
 
 
 def check_feasible(states: States, cfg: DictConfig, trajectory: Trajectory) -> None:
@@ -234,7 +234,8 @@ def validate(cfg: DictConfig, check_out: bool = True) -> Plan:
         raise ConfigError(f"limits.max_tilt_deg={tilt} must be below 90")
     _number(cfg, "limits.min_speed_for_velocity_yaw_m_s", non_negative=True)
     camera = camera_model(cfg, fmt)
-    trajectory = validate_flight(cfg.get("flight"))
+    drag = _number(cfg, "vehicle.drag_per_s", non_negative=True)
+    trajectory = validate_flight(cfg.get("flight"), drag)
 
     out = Path(str(out))
     if out.exists() and not out.is_dir():

@@ -9,8 +9,12 @@ each term moving one axis: ``sine`` ``A sin(2 pi t / T + phase)`` or ``dash`` ``
 / tanh(k)`` (dwells near ``±A`` and crosses between them quickly: shuttles and bursts of speed, sharper with ``k``).
 Position is analytic, so velocity, acceleration and jerk are exact (forward-mode autodiff, ``torch.func.jvp``).
 
-Attitude (differential flatness of a quadrotor): the rotors' thrust is along the body's up axis and must produce
-``a - g`` (``g = [0, 0, 9.81]`` in the z-down world), so the body's down axis is ``z_b = (g - a) / |g - a|``. The
+Attitude (differential flatness of a quadrotor with linear rotor drag): the rotors' thrust ``T`` is along the body's
+up axis, and the rotors drag the body by ``-k`` times its velocity in the body's x-y plane (``k = drag_per_s``, drag
+coefficient over mass, 1/s; the model of Abeywardena et al. 2013 that drag-based velocity estimators rest on):
+``a = g - T z_b - k (v - (z_b . v) z_b)`` with ``g = [0, 0, 9.81]`` in the z-down world. The drag's part along
+``z_b`` joins the thrust, so the body's down axis is ``z_b = (g - a - k v) / |g - a - k v|`` exactly, and the
+accelerometer reads ``[-k u, -k v, -T']`` (body velocity ``u, v``): with ``k = 0``, ``z_b = (g - a) / |g - a|``. The
 heading is ``yaw`` (``constant``: ``yaw_deg + yaw_rate_deg_s t``; ``velocity``: along the horizontal velocity,
 plus ``yaw_deg``), and with ``y_c = [-sin yaw, cos yaw, 0]``: ``x_b = y_c x z_b / |.|``, ``y_b = z_b x x_b``, so that
 the Z-Y-X Euler yaw of the body is exactly ``yaw``. Body rates come from the attitude's derivative,
@@ -82,7 +86,7 @@ class Trajectory:
     """A flight preset's trajectory (``cfg`` = the ``flight`` config node; see :func:`from_config`)."""
 
     def __init__(self, origin: tuple[float, float], height_m: float, terms: list[Term], yaw: str,
-                 yaw_deg: float = 0.0, yaw_rate_deg_s: float = 0.0) -> None:
+                 yaw_deg: float = 0.0, yaw_rate_deg_s: float = 0.0, drag_per_s: float = 0.0) -> None:
         if yaw not in YAW_MODES:
             raise ValueError(f"flight.yaw={yaw!r} is unknown; use one of {YAW_MODES}")
         self.origin = (float(origin[0]), float(origin[1]))
@@ -91,16 +95,17 @@ class Trajectory:
         self.yaw_mode = yaw
         self.yaw0 = float(np.radians(yaw_deg))
         self.yaw_rate = float(np.radians(yaw_rate_deg_s))
+        self.drag_per_s = float(drag_per_s)
 
     @classmethod
-    def from_config(cls, flight) -> Trajectory:
+    def from_config(cls, flight, drag_per_s: float = 0.0) -> Trajectory:
         terms = [
             Term(AXES[str(term.axis)], str(term.kind), float(term.amplitude_m), float(term.period_s),
                  float(np.radians(float(term.get("phase_deg", 0.0)))), float(term.get("sharpness", 1.0)))
             for term in (flight.terms or [])
         ]
         return cls(tuple(flight.origin), float(flight.height_m), terms, str(flight.yaw), float(flight.yaw_deg),
-                   float(flight.get("yaw_rate_deg_s", 0.0)))
+                   float(flight.get("yaw_rate_deg_s", 0.0)), drag_per_s)
 
     # ------------------------------------------------------------------------------------------ torch (autodiff)
     def _position(self, t: torch.Tensor) -> torch.Tensor:
@@ -125,6 +130,8 @@ class Trajectory:
     def _world_R_body(self, t: torch.Tensor) -> torch.Tensor:
         a = self._acceleration(t)
         thrust = torch.tensor([0.0, 0.0, GRAVITY], dtype=t.dtype) - a  # along the body's down axis
+        if self.drag_per_s:
+            thrust = thrust - self.drag_per_s * self._velocity(t)
         z_b = thrust / thrust.norm(dim=-1, keepdim=True)
         yaw = self._yaw(t)
         y_c = torch.stack([-torch.sin(yaw), torch.cos(yaw), torch.zeros_like(yaw)], dim=-1)
