@@ -1,0 +1,339 @@
+"""Fly a simulated quadrotor on the VIO: ``python -m posenet_lab.vio.closed_loop run=RUN_DIR flight=hover|figure8|shuttle
+[duration_s=20] [state=vio|truth] [vio.*=...] [controller.*=...]`` (``conf/vio_closed_loop.yaml``).
+
+The quadrotor of the flight simulator (:mod:`data_gen.flights`: linear rotor drag ``vehicle.drag_per_s``, its IMU
+and range finder noise, the same floor and renderer) is integrated at the IMU rate. A PID position / velocity
+controller with drag compensation commands thrust and attitude to follow the flight preset; the attitude follows
+its command with a first-order lag. The controller sees only the VIO's estimate (``state=vio``: Madgwick attitude,
+EKF velocity and height, x / y integrated from the velocity) or the true state (``state=truth``, the reference).
+Frames are rendered as it flies, with exposure blur, and the network refines the filter's prior on each.
+
+A frame is rendered once its exposure has ended and fused then (half an exposure, 10 ms, after its timestamp): the
+filter uses its state at that moment, as a flight computer would. A run whose tracking error exceeds
+``limits.max_tracking_error_m``, or whose height or tilt leaves the limits, stops with a message after writing what
+it has. Writes ``RUN_DIR/vio/closed_loop/<flight>/``: ``metrics.json`` (tracking RMSE against the reference with the
+VIO and with the true state in the loop, the estimate's error, time per frame), ``trajectory.png`` (the paper's Fig.
+"trajectory": reference, true path and estimate, top view), ``tracking.png`` and TUM files.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import hydra
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from data_gen import render
+from data_gen.flights import camera as cam
+from data_gen.fly import all_render_poses, make_renderer, simulate
+from data_gen.textures import build_texture_source
+from posenet_lab.cli import reports_errors
+from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
+
+from .estimator import VioSettings, to_grey
+from .filter import DragVIO
+from .measurements import MEASUREMENTS, Context, Pair, VioError
+from .metrics import plot_top_view, write_tum
+from .model import GRAVITY, DragModel, PairGeometry
+from .run import CONF, settings_from
+
+STATES = ("vio", "truth")
+
+
+class Diverged(VioError):
+    """The closed loop left its limits (the message says which, when and by how much)."""
+
+
+def so3_exp(w: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(w))
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if angle < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle**2 * K @ K
+
+
+def so3_log(R: np.ndarray) -> np.ndarray:
+    cosine = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
+    angle = float(np.arccos(cosine))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
+    return w if angle < 1e-9 else w * angle / np.sin(angle)
+
+
+def attitude_from(z_b: np.ndarray, yaw: float) -> np.ndarray:
+    """``world_R_body`` with body down axis ``z_b`` and Z-Y-X yaw ``yaw`` (as the flight simulator builds it)."""
+    y_c = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    x_b = np.cross(y_c, z_b)
+    x_b /= np.linalg.norm(x_b)
+    return np.stack([x_b, np.cross(z_b, x_b), z_b], axis=1)
+
+
+@dataclass
+class Controller:
+    """PID on position with velocity feedback and drag compensation (``controller.*``)."""
+
+    kp: float = 4.0
+    kd: float = 3.0
+    ki: float = 0.5
+    max_tilt_deg: float = 40.0
+    attitude_time_constant_s: float = 0.04
+    integral: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def command(self, dt: float, p: np.ndarray, v: np.ndarray, p_ref: np.ndarray, v_ref: np.ndarray,
+                a_ref: np.ndarray, yaw_ref: float, drag: float) -> tuple[float, np.ndarray]:
+        """Thrust over mass (m/s²) and the commanded ``world_R_body``."""
+        error = p_ref - p
+        self.integral = np.clip(self.integral + dt * error, -1.0, 1.0)
+        a_cmd = a_ref + self.kp * error + self.kd * (v_ref - v) + self.ki * self.integral
+        w = GRAVITY - a_cmd - drag * v  # = T z_b - k (z_b . v) z_b (see data_gen.flights.trajectory)
+        if w[2] < 1.0:
+            w = np.array([w[0], w[1], 1.0])
+        tilt = np.arctan2(np.hypot(w[0], w[1]), w[2])
+        limit = np.radians(self.max_tilt_deg)
+        if tilt > limit:
+            scale = np.tan(limit) * w[2] / np.hypot(w[0], w[1])
+            w = np.array([w[0] * scale, w[1] * scale, w[2]])
+        z_b = w / np.linalg.norm(w)
+        return float(np.linalg.norm(w) + drag * z_b @ v), attitude_from(z_b, yaw_ref)
+
+
+@dataclass
+class Body:
+    """The simulated quadrotor's true state (world z down, body FRD)."""
+
+    p: np.ndarray
+    v: np.ndarray
+    R: np.ndarray
+    omega: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def step(self, dt: float, thrust: float, R_cmd: np.ndarray, drag: float, tau: float) -> np.ndarray:
+        """Advance by ``dt``; returns the acceleration (world) used."""
+        self.omega = so3_log(self.R.T @ R_cmd) / tau
+        z_b = self.R[:, 2]
+        a = GRAVITY - thrust * z_b - drag * (self.v - (z_b @ self.v) * z_b)
+        self.p = self.p + dt * self.v + 0.5 * dt * dt * a
+        self.v = self.v + dt * a
+        self.R = self.R @ so3_exp(self.omega * dt)
+        return a
+
+
+def closed_loop(cfg: DictConfig) -> dict:
+    """Fly ``cfg.flight`` with ``cfg.state`` in the loop (and, with ``compare_truth``, again with the true state)."""
+    if str(cfg.state) not in STATES:
+        raise VioError(f"state={cfg.state!r} is unknown; expected one of {list(STATES)}")
+    settings = settings_from(cfg)
+    controller_cfg = OmegaConf.to_container(cfg.controller)
+    unknown = set(controller_cfg) - (set(Controller.__dataclass_fields__) - {"integral"})
+    if unknown:
+        raise VioError(f"controller has unknown settings {sorted(unknown)}")
+    for key, value in controller_cfg.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            raise VioError(f"controller.{key}={value!r} must be a number >= 0")
+    if not controller_cfg.get("attitude_time_constant_s", 1.0) > 0:
+        raise VioError("controller.attitude_time_constant_s must be positive")
+    run_dir = Path(cfg.run) if cfg.run else None
+    fly_cfg = OmegaConf.merge(cfg, {"out": str(cfg.out or "unused"), "format": "euroc", "camera": "down"})
+    sim = simulate(fly_cfg, check_out=False)  # validates the flight, vehicle, sensors and camera settings
+    plan = sim.plan
+    out = Path(cfg.out) if cfg.out else (run_dir or Path("outputs")) / "vio" / "closed_loop" / str(cfg.flight.name)
+    context = Context(run_dir, cfg, out / "work", K=plan.camera.matrix())
+    measure = MEASUREMENTS.get(str(cfg.measurement))(context)
+    if context.image_hw != (plan.camera.height, plan.camera.width) or not np.allclose(context.K, plan.camera.matrix()):
+        raise VioError(f"the network takes {context.image_hw[1]}x{context.image_hw[0]} images with K={context.K.tolist()}"
+                       f", the simulated camera is {plan.camera.width}x{plan.camera.height} (euroc.*): set euroc.* to "
+                       "the network's camera")
+    textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
+    floor, renderer = make_renderer(plan, all_render_poses(plan), textures)
+
+    runs = {str(cfg.state): fly_once(cfg, plan, renderer, measure, settings, use_truth=cfg.state == "truth")}
+    if cfg.compare_truth and cfg.state != "truth":
+        runs["truth"] = fly_once(cfg, plan, None, None, settings, use_truth=True)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = {"flight": str(cfg.flight.name), "duration_s": float(cfg.duration_s), "measurement": str(cfg.measurement),
+               "vehicle_drag_per_s": float(cfg.vehicle.drag_per_s), "vio": OmegaConf.to_container(cfg.vio),
+               "controller": controller_cfg, **context.provenance}
+    for name, result in runs.items():
+        metrics[f"{name}_in_the_loop"] = result["metrics"]
+        write_tum(out / f"{name}_in_the_loop_true.tum", result["t"], result["p"], result["R"])
+        if name != "truth":
+            write_tum(out / f"{name}_in_the_loop_estimate.tum", result["t"], result["p_est"], result["R_est"])
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    main_run = runs[str(cfg.state)]
+    tracks = {f"true path, {cfg.state} in the loop": main_run["p"]}
+    if cfg.state != "truth":
+        tracks["VIO estimate"] = main_run["p_est"]
+        if "truth" in runs:
+            tracks["true path, truth in the loop"] = runs["truth"]["p"]
+    plot_top_view(out / "trajectory.png", tracks, main_run["p_ref"], f"closed loop, {cfg.flight.name}: reference "
+                  "(black) and flown")
+    plot_tracking(out / "tracking.png", runs)
+    print(f"CLOSED_LOOP_DIR {out}")
+    for name, result in runs.items():
+        m = result["metrics"]
+        line = (f"  {name:5s} in the loop: tracking RMSE {m['tracking_rmse_m']:.3f} m (x, y, z "
+                f"{np.round(m['tracking_rmse_m_xyz'], 3).tolist()})")
+        if "estimate_rmse_m" in m:
+            line += f", estimate error {m['estimate_rmse_m']:.3f} m"
+        if m.get("time_per_frame_ms") is not None:
+            line += f", time/frame {m['time_per_frame_ms']:.1f} ms (median {m['time_per_frame_ms_median']:.1f})"
+        print(line + (f"; DIVERGED: {m['diverged']}" if m.get("diverged") else ""))
+    diverged = [f"{name}: {r['metrics']['diverged']}" for name, r in runs.items() if r["metrics"].get("diverged")]
+    if diverged:
+        raise Diverged(f"the closed loop diverged ({'; '.join(diverged)}); what it flew is in {out}")
+    return metrics
+
+
+def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, use_truth: bool) -> dict:
+    """One closed-loop flight; returns its history and metrics (a divergence ends it early, recorded)."""
+    from ahrs.filters import Madgwick
+
+    rng = np.random.default_rng([int(cfg.seed), 11])
+    imu_cfg, dt = cfg.imu, 1.0 / float(cfg.imu.rate_hz)
+    ref = plan.states  # the reference at the IMU times
+    yaw_ref = np.arctan2(ref.world_R_body[:, 1, 0], ref.world_R_body[:, 0, 0])
+    drag = float(cfg.vehicle.drag_per_s)
+    controller = Controller(**OmegaConf.to_container(cfg.controller))
+    body = Body(ref.position[0].copy(), ref.velocity[0].copy(), ref.world_R_body[0].copy())
+    model = DragModel(settings.drag_per_s)
+    cam_T_body = plan.cam_T_imu
+    cam_R_body, body_p_cam = cam_T_body[:3, :3], -cam_T_body[:3, :3].T @ cam_T_body[:3, 3]
+    # The VIO starts from the true initial state (the drone is switched on where it is), with its usual uncertainty.
+    x0 = np.concatenate([body.R.T @ body.v, [-body.p[2]]])
+    ekf = DragVIO(model, settings.noise, x0, np.diag([settings.init_velocity_std**2] * 3 + [settings.init_height_std**2]),
+                  settings.gate_probability)
+    madgwick = Madgwick(gain=0.0005, frequency=float(cfg.imu.rate_hz))
+    q = rotation_to_quaternion(NED_R_ZUP.T @ body.R)
+    p_est = body.p.copy()
+    gyro_bias = np.asarray(imu_cfg.gyro_bias, dtype=np.float64).copy()
+    accel_bias = np.asarray(imu_cfg.accel_bias, dtype=np.float64).copy()
+    range_every = max(1, int(round(float(cfg.imu.rate_hz) / float(cfg.range_finder.rate_hz))))
+    fps, exposure = float(cfg.camera_timing.fps), float(cfg.camera_timing.exposure_s)
+    renders = int(cfg.render.renders_per_exposure)
+    history = {k: [] for k in ("t", "p", "R", "p_est", "R_est", "p_ref", "v", "v_est")}
+    pose_log: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, p, R) for rendering exposures
+    next_frame, previous, frame_seconds = 0, None, []
+    diverged = None
+    limit = float(cfg.limits.max_tracking_error_m)
+    for i in range(len(ref.t)):
+        t = ref.t[i]
+        R_est = NED_R_ZUP @ quaternion_to_rotation(q)
+        v_est_world = R_est @ ekf.x[:3, 0]
+        p_state, v_state = (body.p, body.v) if use_truth else (np.array([p_est[0], p_est[1], -ekf.x[3, 0]]), v_est_world)
+        thrust, R_cmd = controller.command(dt, p_state, v_state, ref.position[i], ref.velocity[i], ref.acceleration[i],
+                                           yaw_ref[i], drag)
+        for key, value in (("t", t), ("p", body.p.copy()), ("R", body.R.copy()), ("p_est", p_state.copy()),
+                           ("R_est", R_est), ("p_ref", ref.position[i]), ("v", body.v.copy()), ("v_est", v_state.copy())):
+            history[key].append(value)
+        error = float(np.linalg.norm(body.p - ref.position[i]))
+        tilt = float(np.degrees(np.arccos(np.clip(body.R[2, 2], -1, 1))))
+        if error > limit or -body.p[2] < float(cfg.limits.min_height_m) or tilt > float(cfg.limits.max_tilt_deg):
+            diverged = (f"at t={t:.2f} s: tracking error {error:.2f} m (limits.max_tracking_error_m={limit}), height "
+                        f"{-body.p[2]:.2f} m, tilt {tilt:.1f} deg")
+            break
+        if i + 1 == len(ref.t):
+            break
+        a = body.step(dt, thrust, R_cmd, drag, float(controller.attitude_time_constant_s))
+        pose_log.append((t + dt, body.p.copy(), body.R.copy()))
+        if use_truth:
+            continue
+        # Sensors at the new time (the simulator's noise model).
+        gyro_bias += float(imu_cfg.gyro_random_walk) * np.sqrt(dt) * rng.standard_normal(3)
+        accel_bias += float(imu_cfg.accel_random_walk) * np.sqrt(dt) * rng.standard_normal(3)
+        gyro = body.omega + gyro_bias + float(imu_cfg.gyro_noise_density) / np.sqrt(dt) * rng.standard_normal(3)
+        accel = body.R.T @ (a - GRAVITY) + accel_bias + float(imu_cfg.accel_noise_density) / np.sqrt(dt) * \
+            rng.standard_normal(3)
+        tick = time.perf_counter()
+        q = madgwick.updateIMU(q, gyr=gyro, acc=accel, dt=dt)
+        R_est = NED_R_ZUP @ quaternion_to_rotation(q)
+        p_est[:2] += dt * (R_est @ ekf.x[:3, 0])[:2]
+        ekf.propagate(dt, gyro, accel[2], R_est)
+        ekf.update_accel(accel[:2])
+        if (i + 1) % range_every == 0:
+            distance = -body.p[2] / body.R[2, 2] + float(cfg.range_finder.noise_m) * rng.standard_normal()
+            ekf.update_range(distance, R_est)
+        filter_s = time.perf_counter() - tick
+        # A frame whose exposure has ended: render it from the poses flown, fuse it.
+        frame_t = next_frame / fps + exposure / 2
+        if t + dt >= frame_t + exposure / 2 and measure is not None:
+            times = frame_t - exposure / 2 + (np.arange(renders) + 0.5) * exposure / renders
+            image = render.to_uint8(renderer(render_poses(pose_log, times, cam_T_body)))
+            cam_R_world = cam_R_body @ R_est.T
+            tick = time.perf_counter()
+            if previous is not None:
+                geometry = PairGeometry(1.0 / fps, R_est, cam_R_body, body_p_cam, previous[1], gyro, float(accel[2]))
+                prior = ekf.predict_translation(geometry)
+                pose = homo8_from_rotations(torch.as_tensor(cam_R_world), torch.as_tensor(previous[1]),
+                                            torch.as_tensor(prior))[None]
+                t_net, sigma, ok = measure(Pair(to_grey(image), to_grey(previous[0]), image, previous[0]), pose)
+                if ok:
+                    ekf.update_translation(str(cfg.measurement), t_net, geometry, sigma)
+                else:
+                    ekf.skipped[str(cfg.measurement)] += 1
+                frame_seconds.append(time.perf_counter() - tick + filter_s)
+            previous = (image, cam_R_world)
+            next_frame += 1
+            pose_log = [entry for entry in pose_log if entry[0] >= frame_t + 1.0 / fps - exposure]
+        if not np.isfinite(ekf.x).all():
+            diverged = f"at t={t:.2f} s: the filter's state is not finite ({ekf.state})"
+            break
+    result = {k: np.asarray(v) for k, v in history.items()}
+    error = result["p"] - result["p_ref"]
+    metrics = {"seconds_flown": float(result["t"][-1] - result["t"][0]), "completed": diverged is None,
+               "diverged": diverged, "tracking_rmse_m": float(np.sqrt(np.mean(np.sum(error**2, axis=1)))),
+               "tracking_rmse_m_xyz": np.sqrt(np.mean(error**2, axis=0)).tolist(),
+               "tracking_max_m": float(np.linalg.norm(error, axis=1).max())}
+    if not use_truth:
+        estimate_error = result["p_est"] - result["p"]
+        metrics.update({"estimate_rmse_m": float(np.sqrt(np.mean(np.sum(estimate_error**2, axis=1)))),
+                        "velocity_estimate_rmse_m_s": float(np.sqrt(np.mean(np.sum((result["v_est"] - result["v"])**2,
+                                                                                   axis=1)))),
+                        "time_per_frame_ms": float(np.mean(frame_seconds) * 1e3) if frame_seconds else None,
+                        "time_per_frame_ms_median": float(np.median(frame_seconds) * 1e3) if frame_seconds else None,
+                        "frames": len(frame_seconds) + (previous is not None),
+                        "updates": {"accepted": dict(ekf.accepted), "rejected_by_gate": dict(ekf.rejected),
+                                    "skipped_nan": dict(ekf.skipped)}})
+    result["metrics"] = metrics
+    return result
+
+
+def render_poses(pose_log: list, times: np.ndarray, cam_T_body: np.ndarray) -> np.ndarray:
+    """Camera pose rows at ``times`` from the logged body poses (nearest logged sample at or after each time)."""
+    t_log = np.array([entry[0] for entry in pose_log])
+    index = np.clip(np.searchsorted(t_log, times - 1e-9), 0, len(t_log) - 1)
+    position = np.stack([pose_log[j][1] for j in index])
+    world_R_body = np.stack([pose_log[j][2] for j in index])
+    return cam.camera_poses(position, world_R_body, cam_T_body)
+
+
+def plot_tracking(path: Path, runs: dict) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for name, result in runs.items():
+        error = np.linalg.norm(result["p"] - result["p_ref"], axis=1)
+        ax.plot(result["t"] - result["t"][0], error, lw=0.9, label=f"{name} in the loop")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("|position - reference| (m)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+@hydra.main(version_base="1.3", config_path=CONF, config_name="vio_closed_loop")
+@reports_errors
+def main(cfg: DictConfig) -> None:
+    closed_loop(cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""``python -m posenet_lab.vio run=RUN_DIR sequence=DIR [measurement=network|sift|none] [baselines=[none,sift]]
+[vio.*=...]``: the VIO along a recorded flight, each estimator on the same frames and attitude (``conf/vio.yaml``).
+
+Writes ``RUN_DIR/vio/<sequence>/`` (or ``out=``): ``metrics.json`` (per estimator: see :mod:`posenet_lab.vio.metrics`;
+update counts; time per frame), ``<estimator>.tum`` (estimated IMU pose) and ``ground_truth.tum`` (TUM format, for
+``evo_ape`` / ``evo_rpe`` too), ``<estimator>_states.csv``, ``velocity.png`` and ``trajectory.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from posenet_lab.cli import reports_errors
+from posenet_lab.flight.attitude import build_attitude
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.registry import UnknownEntryError
+from posenet_lab.sequences import open_sequence
+from posenet_lab.sequences.undistort import Resampler
+
+from .estimator import INITS, VioSettings, check_inputs, run_estimator
+from .filter import NoiseSettings
+from .measurements import EXPORTED_FILES, MEASUREMENTS, Context, VioError
+from .metrics import plot_tracks, track_metrics, truth_at, write_states, write_tum
+
+log = logging.getLogger(__name__)
+
+
+def settings_from(cfg: DictConfig) -> VioSettings:
+    """``vio.*`` as :class:`VioSettings`, every number checked (the message names the setting)."""
+    node = cfg.vio
+    translation = node.noise.get("translation")
+    if OmegaConf.is_list(translation):
+        if len(translation) != 3:
+            raise VioError(f"vio.noise.translation={list(translation)} must be one number or three (x, y, z)")
+        values = {f"noise.translation[{i}]": v for i, v in enumerate(translation)}
+    else:
+        values = {"noise.translation": translation}
+    for key in ("drag_per_s", "init_velocity_std", "init_height_std", "gate_probability",
+                *(f"noise.{k}" for k in node.noise if k != "translation")):
+        values[key] = OmegaConf.select(node, key)
+    for key, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+            raise VioError(f"vio.{key}={value!r} must be a number >= 0")
+    if not 0 < float(node.gate_probability) <= 1:
+        raise VioError(f"vio.gate_probability={node.gate_probability} must lie in (0, 1]")
+    for key in ("init_velocity_std", "init_height_std", "noise.accel", "noise.range",
+                *(k for k in values if k.startswith("noise.translation"))):
+        if float(values.get(key, OmegaConf.select(node, key))) <= 0:
+            raise VioError(f"vio.{key}={values.get(key, OmegaConf.select(node, key))} must be positive (a zero "
+                           "variance is a measurement the filter cannot weigh)")
+    if str(node.init) not in INITS:
+        raise VioError(f"vio.init={node.init!r} is unknown; expected one of {list(INITS)}")
+    if str(node.backend) not in EXPORTED_FILES:
+        raise VioError(f"vio.backend={node.backend!r} is unknown; expected one of {list(EXPORTED_FILES)}")
+    unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
+    if unknown:
+        raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; expected {list(NoiseSettings.__dataclass_fields__)}")
+    noise = {k: (tuple(float(x) for x in v) if OmegaConf.is_list(v) else float(v)) for k, v in node.noise.items()}
+    return VioSettings(float(node.drag_per_s), NoiseSettings(**noise),
+                       float(node.gate_probability), str(node.init), float(node.init_velocity_std),
+                       float(node.init_height_std))
+
+
+def estimator_names(cfg: DictConfig) -> list[str]:
+    baselines = [cfg.baselines] if isinstance(cfg.baselines, str) else list(cfg.baselines or [])
+    names = list(dict.fromkeys([str(cfg.measurement), *map(str, baselines)]))
+    for name in names:
+        try:
+            MEASUREMENTS.get(name)
+        except UnknownEntryError as error:
+            raise VioError(str(error)) from None
+    return names
+
+
+def vio(cfg: DictConfig) -> dict:
+    """Check every setting and input, run every estimator, write the results; returns ``metrics.json``'s content."""
+    names = estimator_names(cfg)
+    settings = settings_from(cfg)
+    attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
+    run_dir = Path(cfg.run) if cfg.run else None
+    if "network" in names and run_dir is None:
+        raise VioError("measurement=network needs run=RUN_DIR (a trained network); pass run=, or measurement=sift / "
+                       "none with baselines=[] to run without one")
+    frames = (int(cfg.frames.start), None if cfg.frames.stop is None else int(cfg.frames.stop))
+    sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
+    check_inputs(sequence, "the VIO")
+    out = Path(cfg.out) if cfg.out else (run_dir if run_dir else Path("outputs")) / "vio" / sequence.name
+    context = Context(run_dir, cfg, out / "work", K=Intrinsics().matrix().numpy())
+    measures = {}
+    for name in sorted(names, key=lambda n: n != "network"):  # the network first: it sets the camera
+        measures[name] = MEASUREMENTS.get(name)(context)
+    K = context.K
+    target = Intrinsics(fx=float(K[0, 0]), fy=float(K[1, 1]), cx=float(K[0, 2]), cy=float(K[1, 2]),
+                        width=context.image_hw[1], height=context.image_hw[0])
+    resample = Resampler(sequence.camera, target)
+
+    estimate = attitude_source.estimate(sequence)
+    world_R_imu = estimate.at(sequence.imu.t)
+    tracks = {}
+    for name in names:
+        bar = tqdm(total=len(sequence.frames), desc=name, unit="frame", disable=not cfg.get("progress", True))
+        tracks[name] = run_estimator(name, sequence, world_R_imu, measures[name], settings, resample, frames,
+                                     progress=lambda done, total: bar.update(1))
+        bar.close()
+
+    metrics = {"sequence": str(sequence.source), "name": sequence.name, "format": sequence.format,
+               "attitude": str(cfg.attitude), "settings": OmegaConf.to_container(cfg.vio, resolve=True),
+               "frame_interval_ms": float(np.median(np.diff(sequence.frames.t)) * 1e3), **context.provenance}
+    for name, track in tracks.items():
+        metrics[name] = track_metrics(track, sequence)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, track in tracks.items():
+        write_tum(out / f"{name}.tum", track.t, track.position, track.world_R_body)
+        write_states(out / f"{name}_states.csv", track)
+    if sequence.ground_truth is not None:
+        first = next(iter(tracks.values()))
+        truth = truth_at(sequence, first.t)
+        write_tum(out / "ground_truth.tum", first.t, truth["position"], truth["world_R_imu"])
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    if cfg.plots:
+        plot_tracks(out, tracks, sequence)
+    print(f"VIO_DIR {out}")
+    for name in tracks:
+        m = metrics[name]
+        line = f"  {name:8s} time/frame {m['time_per_frame_ms']['mean']:.2f} ms"
+        if "rmse_v_over_d" in m:
+            v = [round(m[f"rmse_v_over_d_{a}"], 4) for a in "xyz"]
+            u = [round(m[f"rmse_velocity_m_s_{a}"], 4) for a in "xyz"]
+            line += (f"  RMSE v/d {v} 1/s  velocity {u} m/s  height {m['rmse_height_m']:.4f} m  "
+                     f"drift {m['drift_percent']:.2f} %  APE {m['ape_rmse_m']:.3f} m")
+        print(line)
+    return metrics
+
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")  # absolute: main() is called from posenet_lab.vio.__main__
+
+
+@hydra.main(version_base="1.3", config_path=CONF, config_name="vio")
+@reports_errors
+def main(cfg: DictConfig) -> None:
+    vio(cfg)
+
+
+__all__ = ["main", "settings_from", "vio"]
