@@ -59,39 +59,44 @@ def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, generator: torch.Generato
 BACKENDS: Registry[Callable] = Registry("backend", setting="backend")
 
 
+# A backend builds ``(img1, img2, pose) -> [t (B, 3), sigma (B, 3)?]``: every output of the network as numpy arrays,
+# in the order of ``net.output_names``.
 @BACKENDS.register("torch")
 def torch_backend(net, workdir: Path):
     """Eager PyTorch."""
+    from posenet_lab.models.export import as_arrays
+
     def run(img1, img2, pose):
         with torch.inference_mode():
-            return net(img1, img2, pose).numpy()
+            return as_arrays(net(img1, img2, pose))
     return run
 
 
 @BACKENDS.register("onnx")
 def onnx_backend(net, workdir: Path):
     """The network exported to ONNX and run by ONNX Runtime (CPU)."""
-    from posenet_lab.models.export import export_onnx, onnx_session, run_onnx
+    from posenet_lab.models.export import export_onnx, onnx_session, run_onnx_all
 
     session = onnx_session(export_onnx(net, workdir / "model.onnx"))
-    return lambda img1, img2, pose: run_onnx(session, img1, img2, pose)
+    return lambda img1, img2, pose: run_onnx_all(session, img1, img2, pose)
 
 
 @BACKENDS.register("torch_export")
 def torch_export_backend(net, workdir: Path):
     """A ``torch.export`` program of the network."""
-    from posenet_lab.models.export import export_program
+    from posenet_lab.models.export import as_arrays, export_program
 
     program = export_program(net, workdir / "model.pt2").module()
 
     def run(img1, img2, pose):
         with torch.no_grad():
-            return program(img1, img2, pose).numpy()
+            return as_arrays(program(img1, img2, pose))
     return run
 
 
 def network_runner(run_dir: Path, cfg: DictConfig, workdir: Path):
-    """``(img1, img2, pose) -> t (B, 3)`` numpy for the chosen backend, and the network (for its image size)."""
+    """``(img1, img2, pose) -> [t (B, 3), sigma (B, 3)?]`` numpy for the chosen backend, the network (for its image
+    size and outputs) and its checkpoint."""
     factory = BACKENDS.get(cfg.backend)
     net, checkpoint = load_network(run_dir, cfg.ckpt)
     return factory(net, workdir), net, checkpoint
@@ -147,6 +152,7 @@ def evaluate(cfg: DictConfig) -> dict:
                                     int(cfg.ransac.iterations), int(cfg.seed)) for n in names}
     truth, inputs, index = [], [], []
     predictions = {"network": [], **{n: [] for n in names}}
+    sigmas = []  # the network's predicted standard deviations, when it has an uncertainty head
     failures = {n: [] for n in names}
     seconds = {"network": [], **{n: [] for n in names}}
     for batch in loader:
@@ -156,8 +162,11 @@ def evaluate(cfg: DictConfig) -> dict:
         index.append(batch["index"].numpy())
         if runner is not None:
             start = time.perf_counter()
-            predictions["network"].append(runner(batch["img1"], batch["img2"], pose))
+            outputs = runner(batch["img1"], batch["img2"], pose)
             seconds["network"].append((time.perf_counter() - start, len(pose)))
+            predictions["network"].append(outputs[0])
+            if len(outputs) > 1:
+                sigmas.append(outputs[1])
         img1 = (batch["img1"][:, 0] * 255).round().to(torch.uint8).numpy()
         img2 = (batch["img2"][:, 0] * 255).round().to(torch.uint8).numpy()
         for n, baseline in baselines.items():
@@ -185,6 +194,9 @@ def evaluate(cfg: DictConfig) -> dict:
         arrays[f"t_{method}"] = t_pred
         if failed is not None:
             arrays[f"failed_{method}"] = failed
+    if sigmas:
+        arrays["sigma_network"] = np.concatenate(sigmas)
+        results["network"]["uncertainty"] = network_uncertainty(arrays, net, window, out, name)
     if cfg.plots is True or (cfg.plots == "auto" and cfg.data.format == "native" and _is_sweep(root)):
         from posenet_lab.reporting.sweep_plots import sweep_plots
 
@@ -200,12 +212,37 @@ def evaluate(cfg: DictConfig) -> dict:
         except OSError as error:
             log.warning("the evaluation is in %s, but not in the run's TensorBoard (%s)", out, error)
     print(f"EVAL_DIR {out}")
+    if "uncertainty" in results.get("network", {}):
+        u = results["network"]["uncertainty"]
+        print(f"  sigma: coverage 1 sigma {np.round(u['coverage_1sigma'], 3).tolist()}, 2 sigma "
+              f"{np.round(u['coverage_2sigma'], 3).tolist()} (Gaussian 0.683, 0.954); NLL {u['nll']:.3f}; "
+              f"Spearman corr(sigma, |error|) {u['corr_sigma_abs_error']['spearman']}; "
+              f"corr(|sigma|, speed) {u['corr_sigma_speed']['spearman']}")
     for method in methods:
         r = results[method]
         print(f"  {method:10s} std {np.round(r['epe_std'], 5).tolist()}  median|e| "
               f"{np.round(r['epe_median_abs'], 5).tolist()}  inliers {r['inlier_rate']:.3f}  "
               f"failures {r['failure_rate']:.3f}")
     return results
+
+
+def network_uncertainty(arrays: dict, net, window: int, out: Path, data_name: str) -> dict:
+    """The scores of the network's predicted sigma (:mod:`posenet_lab.metrics.uncertainty`) and ``calibration.png``."""
+    from posenet_lab.geometry import homo8_translation
+    from posenet_lab.metrics import epe_world
+    from posenet_lab.metrics.inliers import inlier_mask
+    from posenet_lab.metrics.uncertainty import plot_calibration, uncertainty_metrics
+
+    truth = torch.as_tensor(arrays["homo8_true"])
+    t_pred = arrays["t_network"].astype(np.float64)
+    epe = epe_world(torch.as_tensor(t_pred), truth).numpy()
+    truth_world = -epe_world(torch.zeros(len(t_pred), 3, dtype=torch.float64), truth).numpy()
+    metrics = uncertainty_metrics(t_pred, arrays["sigma_network"].astype(np.float64),
+                                  homo8_translation(truth).numpy(), epe, truth_world,
+                                  getattr(net.scale_head, "distribution", "gaussian"), window,
+                                  inlier_mask(epe, truth_world, window))
+    metrics["plot"] = str(plot_calibration(out / "calibration.png", metrics, f"{data_name}: calibration of sigma"))
+    return metrics
 
 
 TENSORBOARD_KEYS = ("epe_std", "epe_median_abs")

@@ -237,6 +237,8 @@ IO_INPUTS = {
 IO_OUTPUTS = {
     "t": "(B, 3) float32: distance-scaled translation from camera 2 to camera 1 in camera 2's frame",
     "tilt": "(B, 2) float32: camera 1's roll and pitch (rad)",
+    "sigma": "(B, 3) float32: the predicted standard deviation of each axis of t (the uncertainty head's; a "
+             "filter's measurement variance is sigma^2)",
 }
 CONVENTIONS = "shared/spec/CONVENTIONS.md: world x north, y east, z down; camera z the optical axis"
 

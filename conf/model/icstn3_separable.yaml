@@ -8,6 +8,7 @@ downsample: bilinear
 share: none
 extractor: null
 intrinsics: null
+uncertainty: none    # none | gaussian | laplace: a second output sigma (B, 3), posenet_lab.models.uncertainty
 blocks:
   - kind: separable
     channels: [16, 32, 64, 128, 256]

@@ -8,6 +8,7 @@ downsample: bilinear  # or avgpool (the paper's "(p)" versions)
 share: none
 extractor: null
 intrinsics: null
+uncertainty: none    # none | gaussian | laplace: a second output sigma (B, 3), posenet_lab.models.uncertainty
 blocks:
   - {kind: conv, scale: 4, channels: [32, 128, 256], kernels: [7, 5, 3], strides: [2, 2, 2]}
   - {kind: conv, scale: 2, channels: [32, 64, 128, 256], kernels: [7, 5, 3, 3], strides: [2, 2, 2, 2]}

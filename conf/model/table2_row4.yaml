@@ -8,6 +8,7 @@ downsample: bilinear  # or avgpool (the paper's "(p)" versions)
 share: none
 extractor: null
 intrinsics: null
+uncertainty: none    # none | gaussian | laplace: a second output sigma (B, 3), posenet_lab.models.uncertainty
 blocks:
   - {kind: conv, scale: 8, channels: [64, 128], kernels: [7, 5], strides: [2, 2]}
   - {kind: conv, scale: 4, channels: [64, 128], kernels: [7, 5], strides: [4, 2]}

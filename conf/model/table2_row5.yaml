@@ -7,6 +7,7 @@ image_size: [224, 320]
 downsample: bilinear  # unused: the feature pyramid downsamples by its strided convolutions
 share: none
 intrinsics: null
+uncertainty: none    # none | gaussian | laplace: a second output sigma (B, 3), posenet_lab.models.uncertainty
 extractor: {channels: [16, 32, 64], kernels: [7, 5, 3], strides: [2, 2, 2]}
 blocks:
   - {kind: conv, level: 3, channels: [128, 256], kernels: [3, 3], strides: [2, 2]}

@@ -4,6 +4,7 @@
 from .base import Loss, LossOutput, TrainingBatch
 from .charbonnier import charbonnier
 from .multistage import PAPER_WEIGHTS, stage_weights, weighted_sum
+from .nll import PhotometricNLLLoss, SupervisedNLLLoss
 from .photometric import PhotometricLoss, photometric_loss
 from .supervised import SupervisedLoss
 from .tilt import TiltLoss
@@ -13,7 +14,9 @@ __all__ = [
     "Loss",
     "LossOutput",
     "PhotometricLoss",
+    "PhotometricNLLLoss",
     "SupervisedLoss",
+    "SupervisedNLLLoss",
     "TiltLoss",
     "TrainingBatch",
     "charbonnier",

@@ -26,10 +26,14 @@ class CascadeOutput:
             (index 0: derotated, with the prior) and after every block (index ``k``); empty unless asked for.
         valid: ``(B, 1, H, W)`` masks of the pixels that sampled inside image 2, one per entry of
             ``img2_warped``.
+        sigma: ``(B, 3)`` the standard deviation of each axis of the final ``t`` (networks with an uncertainty
+            head, output ``sigma``); ``log_scale`` the head's log-scale of its distribution (for likelihoods).
     """
 
     t_cam2: list[Tensor] = field(default_factory=list)
     tilt: Tensor | None = None
+    sigma: Tensor | None = None
+    log_scale: Tensor | None = None
     img2_warped: list[Tensor] = field(default_factory=list)
     valid: list[Tensor] = field(default_factory=list)
 

@@ -1,7 +1,8 @@
 """Deployable forms of a network: ONNX (verified with ONNX Runtime), ``torch.export`` programs, TorchScript traces.
 
 Every form has the I/O ``img1 (B, 1, H, W), img2 (B, 1, H, W), pose (B, 8) -> t (B, 3)`` (``tilt (B, 2)`` for a
-:class:`~posenet_lab.models.TiltNet`) with a dynamic batch ``B``.
+:class:`~posenet_lab.models.TiltNet`; ``t (B, 3), sigma (B, 3)`` for a network with an uncertainty head, in the order
+of ``model.output_names``) with a dynamic batch ``B``.
 """
 
 from __future__ import annotations
@@ -81,9 +82,22 @@ def onnx_session(path: str | Path, threads: int | None = None):
     return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
 
 
-def run_onnx(session, img1: Tensor, img2: Tensor, pose: Tensor) -> np.ndarray:
+def run_onnx_all(session, img1: Tensor, img2: Tensor, pose: Tensor) -> list[np.ndarray]:
+    """Every output of the exported network, in the order of its ``output_names``."""
     feeds = {name: x.detach().cpu().numpy().astype(np.float32) for name, x in zip(INPUT_NAMES, (img1, img2, pose))}
-    return session.run(None, feeds)[0]
+    return session.run(None, feeds)
+
+
+def run_onnx(session, img1: Tensor, img2: Tensor, pose: Tensor) -> np.ndarray:
+    """The first output (``t`` for translation networks)."""
+    return run_onnx_all(session, img1, img2, pose)[0]
+
+
+def as_arrays(output) -> list[np.ndarray]:
+    """A network's output (one tensor, or a tuple of them) as a list of numpy arrays."""
+    if isinstance(output, (tuple, list)):
+        return [o.detach().cpu().numpy() if isinstance(o, Tensor) else np.asarray(o) for o in output]
+    return [output.detach().cpu().numpy() if isinstance(output, Tensor) else np.asarray(output)]
 
 
 def max_difference(model: nn.Module, forms: dict[str, object], batch: int = 3, seed: int = 1) -> dict[str, float]:
@@ -93,16 +107,17 @@ def max_difference(model: nn.Module, forms: dict[str, object], batch: int = 3, s
     """
     inputs = example_inputs(model, batch=batch, seed=seed)
     with torch.no_grad():
-        reference = model.eval()(*inputs).numpy()
+        reference = as_arrays(model.eval()(*inputs))
         differences = {}
         for name, form in forms.items():
             if isinstance(form, torch.export.ExportedProgram):
-                output = form.module()(*inputs).numpy()
+                outputs = as_arrays(form.module()(*inputs))
             elif isinstance(form, torch.jit.ScriptModule):
-                output = form(*inputs).numpy()
+                outputs = as_arrays(form(*inputs))
             else:
-                output = run_onnx(form, *inputs)
-            if output.shape != reference.shape:
-                raise AssertionError(f"{name}: output shape {output.shape} differs from eager {reference.shape}")
-            differences[name] = float(np.abs(output - reference).max())
+                outputs = run_onnx_all(form, *inputs)
+            shapes, expected = [o.shape for o in outputs], [r.shape for r in reference]
+            if shapes != expected:
+                raise AssertionError(f"{name}: output shapes {shapes} differ from eager {expected}")
+            differences[name] = max(float(np.abs(o - r).max()) for o, r in zip(outputs, reference))
     return differences

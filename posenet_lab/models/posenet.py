@@ -30,6 +30,7 @@ from posenet_lab.geometry import (
     rtn_from_homo8,
     warp_by_homography,
 )
+from posenet_lab.registry import UnknownEntryError
 
 from .block import PoseBlock, build_block
 from .cascade_io import CascadeOutput, check_pair, default_intrinsics, full_precision
@@ -37,6 +38,7 @@ from .errors import ModelConfigError
 from .layers import init_paper_weights
 from .pyramid import DOWNSAMPLING, FeaturePyramid, check_scale, downsample
 from .receptive_field import path_output_hw, receptive_field
+from .uncertainty import build_uncertainty
 
 SHARING = ("none", "conv", "fc", "all")
 
@@ -89,10 +91,13 @@ class PoseNet(nn.Module):
         share: ``none``, ``conv``, ``fc`` or ``all``: weights shared between blocks.
         extractor: ``{channels, kernels, strides}`` of a feature pyramid extractor, or ``None``.
         intrinsics: ``{fx, fy, cx, cy}``; default the 90° camera of ``image_size``.
+        uncertainty: ``none``, ``gaussian`` or ``laplace`` (:mod:`posenet_lab.models.uncertainty`): a second output
+            ``sigma (B, 3)``, the standard deviation of each axis of the final ``t``, from the last block's features;
+            ``forward`` then returns ``(t, sigma)``.
         name: the config's name, for messages and summaries.
     """
 
-    output_names = ("t",)
+    output_names: tuple[str, ...] = ("t",)
 
     def __init__(
         self,
@@ -102,6 +107,7 @@ class PoseNet(nn.Module):
         share: str = "none",
         extractor: Mapping[str, Any] | None = None,
         intrinsics: Mapping[str, float] | None = None,
+        uncertainty: str | None = "none",
         name: str = "posenet",
     ) -> None:
         super().__init__()
@@ -156,6 +162,14 @@ class PoseNet(nn.Module):
                 self.register_buffer(f"pixels_level{level}", pixel_grid(*hw), persistent=False)
         init_paper_weights(self)
         share_weights(self.blocks, share)
+        channels, height, width = built[-1].feature_shape
+        try:
+            self.scale_head = build_uncertainty(uncertainty, channels, (height, width))  # after the paper's init
+        except UnknownEntryError as error:
+            raise ModelConfigError(f"{error} (or none)") from None
+        self.uncertainty = "none" if self.scale_head is None else str(uncertainty)
+        if self.scale_head is not None:
+            self.output_names = ("t", "sigma")
 
     # ----------------------------------------------------------------------------------------------------------
     # Description (summaries, tests)
@@ -178,9 +192,13 @@ class PoseNet(nn.Module):
     # ----------------------------------------------------------------------------------------------------------
     # Forward
 
-    def forward(self, img1: Tensor, img2: Tensor, pose: Tensor) -> Tensor:
-        """``img1, img2 (B, 1, H, W), pose (B, 8) -> t (B, 3)``: the refined distance-scaled translation."""
-        return self.cascade(img1, img2, pose, return_warps=False).t_cam2[-1]
+    def forward(self, img1: Tensor, img2: Tensor, pose: Tensor) -> Tensor | tuple[Tensor, Tensor]:
+        """``img1, img2 (B, 1, H, W), pose (B, 8) -> t (B, 3)``: the refined distance-scaled translation; with an
+        uncertainty head ``(t, sigma)``, ``sigma (B, 3)`` the standard deviation of each axis of ``t``."""
+        out = self.cascade(img1, img2, pose, return_warps=False)
+        if self.scale_head is None:
+            return out.t_cam2[-1]
+        return out.t_cam2[-1], out.sigma
 
     def cascade(self, img1: Tensor, img2: Tensor, pose: Tensor, return_warps: bool = True) -> CascadeOutput:
         """Run every block; with ``return_warps`` also give image 2 warped by each stage's translation."""
@@ -196,14 +214,18 @@ class PoseNet(nn.Module):
             cam2_Hpix_cam1 = pixel_homography(homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1), self.K)
             return warp_by_homography(img2, cam2_Hpix_cam1, dst_pixels=self.pixels, with_valid=with_valid)
 
-    def _increment(self, block: PoseBlock, x: Tensor) -> Tensor:
-        return block(x).float()
-
-    def _refine(self, block: PoseBlock, x: Tensor, t_cam2: Tensor, cam2_R_cam1: Tensor) -> Tensor:
-        """Run ``block`` on its input and compose its increment (camera 1's frame) into ``t_cam2``."""
-        increment_cam1 = self._increment(block, x)
+    def _refine(self, block: PoseBlock, x: Tensor, t_cam2: Tensor, cam2_R_cam1: Tensor) -> tuple[Tensor, Tensor]:
+        """Run ``block`` on its input and compose its increment (camera 1's frame) into ``t_cam2``; returns the new
+        translation and the block's feature map (the uncertainty head reads the last one)."""
+        features = block.body(x)
+        increment_cam1 = block.head(features).float()
         with full_precision(x):
-            return compose_translation(t_cam2, cam2_R_cam1, increment_cam1)
+            return compose_translation(t_cam2, cam2_R_cam1, increment_cam1), features
+
+    def _add_uncertainty(self, out: CascadeOutput, features: Tensor) -> None:
+        if self.scale_head is not None:
+            out.log_scale = self.scale_head(features)
+            out.sigma = self.scale_head.sigma(out.log_scale)
 
     def _image_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:
         out = CascadeOutput(t_cam2=[])
@@ -215,8 +237,9 @@ class PoseNet(nn.Module):
             if scale not in img1_levels:
                 img1_levels[scale] = downsample(img1, scale, self.downsample_mode)
             x = torch.cat([img1_levels[scale], downsample(warped, scale, self.downsample_mode)], dim=1)
-            t_cam2 = self._refine(block, x, t_cam2, cam2_R_cam1)
+            t_cam2, features = self._refine(block, x, t_cam2, cam2_R_cam1)
             out.t_cam2.append(t_cam2)
+        self._add_uncertainty(out, features)
         if return_warps:
             out.add_warp(*self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1))
         return out
@@ -243,8 +266,9 @@ class PoseNet(nn.Module):
                         dst_pixels=getattr(self, f"pixels_level{level}"),
                         with_valid=False,
                     )
-            t_cam2 = self._refine(block, torch.cat([features1[level - 1], f2], dim=1), t_cam2, cam2_R_cam1)
+            t_cam2, features = self._refine(block, torch.cat([features1[level - 1], f2], dim=1), t_cam2, cam2_R_cam1)
             out.t_cam2.append(t_cam2)
             if return_warps:
                 out.add_warp(*self._warp_image2(img2, cam2_R_cam1, t_cam2, n_cam1))
+        self._add_uncertainty(out, features)
         return out

@@ -103,6 +103,28 @@ class TiltMetrics(OutputMetrics):
         return metrics
 
 
+@OUTPUT_METRICS.register("sigma")
+class UncertaintyMetrics(OutputMetrics):
+    """How honest the predicted standard deviation is: the share of translation errors inside 1 and 2 sigmas per axis
+    (68.3 % / 95.4 % for a calibrated Gaussian), the mean sigma, and the correlation of sigma with |error|."""
+
+    def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
+        self.add("error", out.final("t") - homo8_translation(batch.homo8_true))
+        self.add("sigma", out.final("sigma"))
+
+    def compute(self, stage: str, gather: Gather) -> dict[str, float]:
+        error, sigma = gather(self.rows["error"]).abs(), gather(self.rows["sigma"])
+        metrics = {}
+        for k, axis in enumerate("xyz"):
+            metrics[f"{stage}/coverage_1sigma_{axis}"] = float((error[:, k] <= sigma[:, k]).float().mean())
+            metrics[f"{stage}/coverage_2sigma_{axis}"] = float((error[:, k] <= 2 * sigma[:, k]).float().mean())
+            metrics[f"{stage}/sigma_mean_{axis}"] = float(sigma[:, k].mean())
+        if len(error) > 2:
+            pairs = torch.stack([sigma.flatten(), error.flatten()])
+            metrics[f"{stage}/sigma_error_correlation"] = float(torch.corrcoef(pairs)[0, 1])
+        return metrics
+
+
 def metrics_for(net) -> dict[str, OutputMetrics]:
     """One accumulator per declared output of ``net`` that has metrics (others are not measured)."""
     return {name: OUTPUT_METRICS.get(name)() for name in net.output_names if name in OUTPUT_METRICS}

@@ -156,6 +156,7 @@ def run_estimator(
                         ekf.skipped[name] += 1
                     filter_s += clock() - tick
             x = ekf.state
+            # The first frame has no interval: its camera velocity (never scored) is taken over a nominal 1/30 s.
             geometry = pair_geometry or PairGeometry(1.0 / 30, R, cam_R_body, body_p_cam, cam_R_world, imu.gyro[i],
                                                      float(imu.accel[i, 2]))
             rows["t"].append(frame_t[k])

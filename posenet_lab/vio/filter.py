@@ -36,7 +36,7 @@ class NoiseSettings:
     height: float = 0.05
     accel: float = 0.1
     range: float = 0.02
-    translation: float | tuple[float, float, float] = (0.001, 0.0015, 0.002)
+    translation: float | tuple[float, float, float] = (0.001, 0.0015, 0.006)
 
 
 class DragVIO(ExtendedKalmanFilter):

@@ -71,7 +71,7 @@ EXPORTED_FILES = {"torchscript": "model.torchscript.pt", "onnx": "model.onnx"}
 
 
 def exported_runner(net, checkpoint: Path, run: Path, backend: str, workdir: Path):
-    """``(img1, img2, pose) -> t (1, 3)`` numpy from the network's exported form, as a flight computer runs it
+    """``(img1, img2, pose) -> [t (1, 3), sigma (1, 3)?]`` numpy from the network's exported form, as a flight computer runs it
     (LibTorch's TorchScript, or ONNX Runtime), not from the training code; and the file it runs. The run's own
     ``export/`` file is used when ``io.json`` says it was made from ``checkpoint``; otherwise the network is exported
     into ``workdir`` first."""
@@ -88,13 +88,12 @@ def exported_runner(net, checkpoint: Path, run: Path, backend: str, workdir: Pat
         (exporting.export_torchscript if backend == "torchscript" else exporting.export_onnx)(net, path)
     if backend == "onnx":
         session = exporting.onnx_session(path)
-        return (lambda img1, img2, pose: exporting.run_onnx(session, img1, img2, pose)), path
+        return (lambda img1, img2, pose: exporting.run_onnx_all(session, img1, img2, pose)), path
     module = torch.jit.load(str(path)).eval()
 
     def run_torchscript(img1, img2, pose):
         with torch.inference_mode():
-            out = module(img1, img2, pose)
-        return (out[0] if isinstance(out, (tuple, list)) else out).numpy()
+            return exporting.as_arrays(module(img1, img2, pose))
 
     return run_torchscript, path
 
@@ -109,9 +108,15 @@ def network(context: Context):
     context.provenance["network"] = {"run": str(context.run), "checkpoint": str(checkpoint), "runs_from": str(path),
                                      "backend": str(cfg.vio.backend)}
 
+    use_sigma = str(cfg.vio.get("network_sigma", "predicted")) == "predicted"
+    context.provenance["network"]["measurement_noise"] = (
+        "predicted sigma" if use_sigma and "sigma" in net.output_names else "vio.noise.translation")
+
     def measure(pair: Pair, pose: torch.Tensor):
-        t = np.asarray(runner(pair.img1, pair.img2, pose.float()), dtype=np.float64).reshape(-1)
-        return t[:3], None, bool(np.isfinite(t[:3]).all())
+        outputs = runner(pair.img1, pair.img2, pose.float())
+        t = np.asarray(outputs[0], dtype=np.float64).reshape(-1)[:3]
+        sigma = np.asarray(outputs[1], dtype=np.float64).reshape(-1)[:3] if use_sigma and len(outputs) > 1 else None
+        return t, sigma, bool(np.isfinite(t).all())
 
     return measure
 

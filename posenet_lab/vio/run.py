@@ -57,6 +57,8 @@ def settings_from(cfg: DictConfig) -> VioSettings:
                            "variance is a measurement the filter cannot weigh)")
     if str(node.init) not in INITS:
         raise VioError(f"vio.init={node.init!r} is unknown; expected one of {list(INITS)}")
+    if str(node.get("network_sigma", "predicted")) not in ("predicted", "constant"):
+        raise VioError(f"vio.network_sigma={node.network_sigma!r} must be predicted or constant")
     if str(node.backend) not in EXPORTED_FILES:
         raise VioError(f"vio.backend={node.backend!r} is unknown; expected one of {list(EXPORTED_FILES)}")
     unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
