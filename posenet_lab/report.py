@@ -109,9 +109,31 @@ def tables(rows: list[dict]) -> str:
                     out.append(f"| {i} | {name} | {method} | {100 * m['inlier_rate']:.1f} | "
                                f"{100 * m['failure_rate']:.1f} | {_triple(m['epe_std'])} | "
                                f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {speed} |")
+    out += uncertainty_table(comparisons)
     out += flight_tables(rows)
     out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`" for i, r in enumerate(rows)]
     return "\n".join(out) + "\n"
+
+
+def uncertainty_table(comparisons: list[tuple[dict, str, dict]]) -> list[str]:
+    """The predicted sigma's scores, for the evaluations of networks with an uncertainty head."""
+    scored = [(r, name, e["network"]["uncertainty"]) for r, name, e in comparisons
+              if isinstance(e.get("network"), dict) and "uncertainty" in e["network"]]
+    if not scored:
+        return []
+    out = ["", "## Predicted uncertainty (camera axes of t; a calibrated Gaussian covers 68.3 % / 95.4 %)", "",
+           "| data | distribution | NLL | within 1 sigma (%) | within 2 sigma (%) | Spearman(sigma, abs error) | "
+           "Spearman(abs sigma, motion) | EPE std, all / 10 % least confident dropped / 10 % by moving MAD (1e-3) |",
+           "|---|---|---|---|---|---|---|---|"]
+    for _, name, u in scored:
+        cover = [", ".join(f"{100 * v:.1f}" for v in u[f"coverage_{n}sigma"]) for n in (1, 2)]
+        spearman = ", ".join("–" if v is None else f"{v:.2f}" for v in u["corr_sigma_abs_error"]["spearman"])
+        motion = u["corr_sigma_speed"]["spearman"]
+        rejection = u["rejection"]
+        stds = " / ".join(_triple(rejection[k]) for k in ("epe_std_all", "epe_std_sigma", "epe_std_moving_mad"))
+        out.append(f"| {name} | {u['distribution']} | {u['nll']:.2f} | {cover[0]} | {cover[1]} | {spearman} | "
+                   f"{'–' if motion is None else f'{motion:.2f}'} | {stds} |")
+    return out
 
 
 def _velocity_rmse(entry: dict) -> str:

@@ -115,15 +115,41 @@ def test_supervised_nll_adds_the_likelihood_and_needs_a_head():
     torch.testing.assert_close(result.logs["nll"], expected_nll.detach())
     plain = sum(w * s for w, s in zip(loss._stage_weights, loss.stage_losses(batch, out)))
     torch.testing.assert_close(result.total, plain + 0.5 * expected_nll)
-    # t's gradient comes from the supervised term alone (detach_t): the likelihood only trains the scale.
-    result.total.backward()
+    # The likelihood trains the scale head alone: no gradient reaches t or the shared features.
+    net.zero_grad(set_to_none=True)
+    loss.nll(out, truth[:, 5:]).backward()
+    head = {id(p) for p in net.scale_head.parameters()}
     assert net.scale_head.fc.weight.grad.abs().sum() > 0
+    assert all(p.grad is None for p in net.parameters() if id(p) not in head)
     with pytest.raises(ValueError, match="set model.uncertainty=gaussian"):
         SupervisedNLLLoss().bind(build(uncertainty="none"))
     from posenet_lab.losses import PhotometricNLLLoss
 
     with pytest.raises(ValueError, match="needs loss.teacher=RUN_DIR"):
         PhotometricNLLLoss(teacher=None)
+
+
+def test_self_teaching_trains_the_scale_against_a_frozen_teacher(tmp_path):
+    from posenet_lab.losses import PhotometricNLLLoss
+
+    teacher_cfg = OmegaConf.create({"model": compose("train", ["model=table1_row8"]).model})
+    teacher = instantiate(teacher_cfg.model)
+    run = tmp_path / "teacher"
+    write_config(run, teacher_cfg)
+    (run / "checkpoints").mkdir()
+    torch.save({"state_dict": {f"net.{k}": v for k, v in teacher.state_dict().items()}}, run / "checkpoints" / "e.ckpt")
+    net = build()
+    loss = PhotometricNLLLoss(teacher=str(run), nll_weight=1.0)
+    loss.bind(net)
+    img1, img2, pose = example_inputs(net, batch=2)
+    out = net.cascade(img1, img2, pose, return_warps=True)
+    result = loss(TrainingBatch(img1, img2, pose, pose), out)
+    with torch.no_grad():
+        target = teacher.eval()(img1, img2, pose)
+    expected = GaussianScale(1, (1, 1)).nll(out.final("t").detach() - target, out.log_scale).mean()
+    torch.testing.assert_close(result.logs["nll"], expected.detach())
+    result.total.backward()
+    assert all(p.grad is None for p in loss._teacher.parameters())
 
 
 def test_scores_of_a_calibrated_sigma_and_of_sigma_based_rejection():
@@ -166,6 +192,10 @@ def test_evaluate_reports_the_uncertainty_of_a_network_with_a_head(tiny_data, tm
     assert (tmp_path / "e" / "calibration.png").stat().st_size > 0
     saved = np.load(tmp_path / "e" / "predictions.npz")
     np.testing.assert_allclose(saved["sigma_network"], 0.01 * math.sqrt(2), rtol=1e-4)  # the untrained head
+    from posenet_lab.report import uncertainty_table
+
+    table = uncertainty_table([({}, "tiny", result)])
+    assert table[-1].startswith("| tiny | laplace |") and "–" in table[-1]  # constant sigma: no correlation
 
 
 def test_the_vio_weighs_a_measurement_by_its_sigma():

@@ -1,9 +1,9 @@
 """Likelihood losses for networks with an uncertainty head (``model.uncertainty=gaussian|laplace``).
 
 Both keep the translation's own objective and add the negative log-likelihood of the final translation's residual
-under the predicted per-axis scale, with the residual's gradient stopped (``detach_t``, default): the scale learns how
-large the errors are without changing what ``t`` learns, so the head cannot cost accuracy; ``nll_weight`` scales how
-much the likelihood also shapes the shared features.
+under the predicted per-axis scale, with the residual's gradient stopped (``detach_t``, default). The scale head reads
+the features with their gradient stopped too (:mod:`posenet_lab.models.uncertainty`), so the likelihood trains the
+head alone: the head cannot cost accuracy. ``nll_weight`` scales the likelihood (with Adam it matters little).
 
 - :class:`SupervisedNLLLoss` (``loss=supervised_nll``): the supervised loss for ``t``, the NLL of the label.
 - :class:`PhotometricNLLLoss` (``loss=photometric_nll``): the photometric loss for ``t`` and, for the scale, the NLL

@@ -223,8 +223,11 @@ class PoseNet(nn.Module):
             return compose_translation(t_cam2, cam2_R_cam1, increment_cam1), features
 
     def _add_uncertainty(self, out: CascadeOutput, features: Tensor) -> None:
+        """The scale head reads the last block's features with their gradient stopped: it learns the size of the
+        errors from what the translation learned, and cannot change it (a likelihood's gradients, large for the
+        heavy-tailed errors of these networks, made the shared features worse when they flowed back)."""
         if self.scale_head is not None:
-            out.log_scale = self.scale_head(features)
+            out.log_scale = self.scale_head(features.detach())
             out.sigma = self.scale_head.sigma(out.log_scale)
 
     def _image_cascade(self, img1, img2, cam2_R_cam1, t_cam2, n_cam1, return_warps) -> CascadeOutput:

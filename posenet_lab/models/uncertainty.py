@@ -1,7 +1,7 @@
 """Predicted uncertainty (``model.uncertainty=none|gaussian|laplace``): a per-axis scale of the final translation.
 
-A head on the last block's feature map (the same features its translation head reads) predicts a log-scale per axis
-of ``t``; it is kept in ``[LOG_SCALE_MIN, LOG_SCALE_MAX]`` by a soft floor and a hard ceiling, so that the
+A head on the last block's feature map (the same features its translation head reads, with their gradient stopped,
+so that the head cannot change what ``t`` learns) predicts a log-scale per axis of ``t``; it is kept in ``[LOG_SCALE_MIN, LOG_SCALE_MAX]`` by a soft floor and a hard ceiling, so that the
 likelihood never divides by zero nor overflows. The network then has a second output ``sigma (B, 3)``: the
 *standard deviation* of each axis of ``t`` under the chosen distribution (Gaussian: the scale; Laplace: ``√2`` times
 it), which is what a filter uses as the measurement variance (``sigma²``). ``CascadeOutput.log_scale`` keeps the raw

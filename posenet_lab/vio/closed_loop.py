@@ -169,7 +169,7 @@ def closed_loop(cfg: DictConfig) -> dict:
         if "truth" in runs:
             tracks["true path, truth in the loop"] = runs["truth"]["p"]
     plot_top_view(out / "trajectory.png", tracks, main_run["p_ref"], f"closed loop, {cfg.flight.name}: reference "
-                  "(black) and flown")
+                  "and flown", truth_label="reference")
     plot_tracking(out / "tracking.png", runs)
     print(f"CLOSED_LOOP_DIR {out}")
     for name, result in runs.items():

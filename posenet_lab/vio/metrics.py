@@ -145,7 +145,8 @@ def plot_tracks(out: Path, tracks: dict[str, VioTrack], sequence: Sequence) -> l
     return paths
 
 
-def plot_top_view(path: Path, tracks: dict, truth_position: np.ndarray | None, title: str) -> Path:
+def plot_top_view(path: Path, tracks: dict, truth_position: np.ndarray | None, title: str,
+                  truth_label: str = "ground truth") -> Path:
     """The paper's Fig. "trajectory": x (north) up, y (east) right, ground truth against each estimate."""
     import matplotlib
 
@@ -154,7 +155,7 @@ def plot_top_view(path: Path, tracks: dict, truth_position: np.ndarray | None, t
 
     fig, ax = plt.subplots(figsize=(7, 7))
     if truth_position is not None:
-        ax.plot(truth_position[:, 1], truth_position[:, 0], color="black", lw=1.5, label="ground truth")
+        ax.plot(truth_position[:, 1], truth_position[:, 0], color="black", lw=1.5, label=truth_label)
     for name, track in tracks.items():
         position = track.position if hasattr(track, "position") else track
         ax.plot(position[:, 1], position[:, 0], lw=0.9, label=name)
