@@ -43,7 +43,7 @@ def build(name: str):
 def feed_increments(model, increments):
     """Make block k of ``model`` predict ``increments[k]`` (``(B, 3)``, camera 1's frame)."""
     calls = iter(increments)
-    model._increment = lambda block, x: next(calls)
+    model._block_outputs = lambda block, x: (next(calls), None)
 
 
 def masked_error(img1, warped, valid):

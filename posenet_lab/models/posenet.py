@@ -214,11 +214,16 @@ class PoseNet(nn.Module):
             cam2_Hpix_cam1 = pixel_homography(homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1), self.K)
             return warp_by_homography(img2, cam2_Hpix_cam1, dst_pixels=self.pixels, with_valid=with_valid)
 
-    def _refine(self, block: PoseBlock, x: Tensor, t_cam2: Tensor, cam2_R_cam1: Tensor) -> tuple[Tensor, Tensor]:
-        """Run ``block`` on its input and compose its increment (camera 1's frame) into ``t_cam2``; returns the new
-        translation and the block's feature map (the uncertainty head reads the last one)."""
+    def _block_outputs(self, block: PoseBlock, x: Tensor) -> tuple[Tensor, Tensor]:
+        """``block``'s translation increment (camera 1's frame) and its feature map (the uncertainty head reads the
+        last block's)."""
         features = block.body(x)
-        increment_cam1 = block.head(features).float()
+        return block.head(features).float(), features
+
+    def _refine(self, block: PoseBlock, x: Tensor, t_cam2: Tensor, cam2_R_cam1: Tensor) -> tuple[Tensor, Tensor]:
+        """Run ``block`` on its input and compose its increment into ``t_cam2``; returns the new translation and the
+        block's feature map."""
+        increment_cam1, features = self._block_outputs(block, x)
         with full_precision(x):
             return compose_translation(t_cam2, cam2_R_cam1, increment_cam1), features
 
