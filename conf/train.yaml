@@ -23,5 +23,9 @@ seed: 0
 bidirectional: true        # every pair in both directions (the paper's augmentation)
 figure_every_n_epochs: 5   # a pair with its errors before and after warping (paper Fig. 1)
 ckpt_path: null            # resume from this checkpoint (continues the same global step)
+init_from: null            # start from another run's weights (RUN_DIR or a .ckpt; a new step 0); weights the run lacks
+                           # (e.g. model.uncertainty's head) keep their initial values and must lie under train_only
+train_only: null           # train only the parameters under these names, e.g. [scale_head]: fit an uncertainty head
+                           # on a trained network (python -m posenet_lab.train ... init_from=RUN_DIR train_only=[scale_head])
 test: true                 # evaluate the best checkpoint on the test split after fitting
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)

@@ -86,6 +86,39 @@ def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
         raise ConfigError(str(error)) from None
 
 
+def initialise_from(net, source: str, train_only) -> str | None:
+    """``init_from``: load another run's weights into ``net`` (what ``net`` adds keeps its initial values, nothing may
+    be left over); ``train_only``: freeze every parameter outside the listed name prefixes. Returns the checkpoint."""
+    from posenet_lab.runs import find_checkpoint, network_state
+
+    path = None
+    if source:
+        path = find_checkpoint(source, "best") if Path(source).is_dir() else Path(source)
+        checkpoint = load_checkpoint(path)
+        try:
+            missing, unexpected = net.load_state_dict(network_state(checkpoint), strict=False)
+        except RuntimeError as error:  # weights of another shape
+            raise ConfigError(f"init_from={source!r}: checkpoint {str(path)!r} does not fit this model: "
+                              f"{str(error).splitlines()[1].strip() if len(str(error).splitlines()) > 1 else error}"
+                              ) from None
+        prefixes = tuple(f"{p}." for p in (train_only or []))
+        untrained = [k for k in missing if not k.startswith(prefixes)]
+        if unexpected or untrained:
+            raise ConfigError(f"init_from={source!r}: checkpoint {str(path)!r} does not fit this model: "
+                              f"{len(untrained)} weight(s) missing outside train_only={list(train_only or [])} "
+                              f"(first: {untrained[:1]}), {len(unexpected)} left over (first: {unexpected[:1]})")
+    if train_only:
+        names = list(train_only) if not isinstance(train_only, str) else [train_only]
+        chosen = 0
+        for name, parameter in net.named_parameters():
+            parameter.requires_grad_(any(name == n or name.startswith(f"{n}.") for n in names))
+            chosen += parameter.requires_grad
+        if not chosen:
+            raise ConfigError(f"train_only={names} names no parameter of model {net.name!r} (e.g. scale_head with "
+                              "model.uncertainty=gaussian)")
+    return str(path) if path else None
+
+
 def _cause(error: InstantiationException) -> str:
     """The message of what went wrong inside a config's ``_target_`` (Hydra wraps it)."""
     return str(error.__cause__) if error.__cause__ is not None else str(error).strip()
@@ -121,6 +154,7 @@ def train(cfg: DictConfig) -> dict:
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
+    initialise_from(net, cfg.get("init_from"), cfg.get("train_only"))
     module = build_module(cfg, net, run_dir / "figures")
     try:
         datamodule = instantiate(cfg.data)

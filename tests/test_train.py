@@ -298,3 +298,26 @@ def test_a_run_killed_mid_epoch_resumes_to_the_same_weights(tmp_path, tiny_data)
     assert final["whole"]["global_step"] == final["killed"]["global_step"] == 8
     for key, value in final["whole"]["state_dict"].items():
         assert torch.equal(value, final["killed"]["state_dict"][key]), key
+
+
+def test_an_uncertainty_head_is_fitted_on_a_trained_run_without_changing_it(tmp_path, tiny_data):
+    """init_from loads a run's weights into a model with a head (the head keeps its initial values), train_only
+    trains the head alone: every other weight, and so every translation, stays the trained run's."""
+    first = make_cfg(tmp_path / "a", tiny_data, *short("model=table1_row8", "test=false", "export=false"))
+    train(first)
+    trained, _ = load_network(tmp_path / "a" / "run")
+    cfg = make_cfg(tmp_path / "b", tiny_data, *short("model=table1_row8", "model.uncertainty=gaussian",
+                                                     "loss=supervised_nll", f"init_from={tmp_path / 'a' / 'run'}",
+                                                     "train_only=[scale_head]", "test=false", "export=false"))
+    train(cfg)
+    fitted, _ = load_network(tmp_path / "b" / "run")
+    for name, value in trained.state_dict().items():
+        torch.testing.assert_close(fitted.state_dict()[name], value, rtol=0, atol=0, msg=name)
+    assert fitted.scale_head.fc.weight.abs().sum() > 0  # the head moved from its zero start
+    with pytest.raises(ConfigError, match=r"train_only=\['head'\] names no parameter"):
+        train(make_cfg(tmp_path / "c", tiny_data, *short("model=table1_row8", "train_only=[head]")))
+    with pytest.raises(ConfigError, match="does not fit this model: size mismatch"):
+        train(make_cfg(tmp_path / "d", tiny_data, *short("model=table1_row1", f"init_from={tmp_path / 'a' / 'run'}")))
+    with pytest.raises(ConfigError, match=r"1 weight\(s\)|2 weight\(s\) missing outside train_only=\[\]"):
+        train(make_cfg(tmp_path / "e", tiny_data, *short("model=table1_row8", "model.uncertainty=gaussian",
+                                                          f"init_from={tmp_path / 'a' / 'run'}")))
