@@ -27,15 +27,17 @@ import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
+from scipy.spatial.transform import Rotation
 
 from data_gen import render
 from data_gen.flights import camera as cam
 from data_gen.fly import all_render_poses, make_renderer, simulate
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
+from posenet_lab.flight.run import to_grey
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
 
-from .estimator import VioSettings, to_grey
+from .estimator import VioSettings
 from .filter import DragVIO
 from .measurements import MEASUREMENTS, Context, Pair, VioError
 from .metrics import plot_top_view, write_tum
@@ -47,21 +49,6 @@ STATES = ("vio", "truth")
 
 class Diverged(VioError):
     """The closed loop left its limits (the message says which, when and by how much)."""
-
-
-def so3_exp(w: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(w))
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if angle < 1e-12:
-        return np.eye(3) + K
-    return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle**2 * K @ K
-
-
-def so3_log(R: np.ndarray) -> np.ndarray:
-    cosine = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
-    angle = float(np.arccos(cosine))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
-    return w if angle < 1e-9 else w * angle / np.sin(angle)
 
 
 def attitude_from(z_b: np.ndarray, yaw: float) -> np.ndarray:
@@ -112,12 +99,12 @@ class Body:
 
     def step(self, dt: float, thrust: float, R_cmd: np.ndarray, drag: float, tau: float) -> np.ndarray:
         """Advance by ``dt``; returns the acceleration (world) used."""
-        self.omega = so3_log(self.R.T @ R_cmd) / tau
+        self.omega = Rotation.from_matrix(self.R.T @ R_cmd).as_rotvec() / tau
         z_b = self.R[:, 2]
         a = GRAVITY - thrust * z_b - drag * (self.v - (z_b @ self.v) * z_b)
         self.p = self.p + dt * self.v + 0.5 * dt * dt * a
         self.v = self.v + dt * a
-        self.R = self.R @ so3_exp(self.omega * dt)
+        self.R = self.R @ Rotation.from_rotvec(self.omega * dt).as_matrix()
         return a
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from posenet_lab.flight.run import to_grey
 from posenet_lab.geometry.frames import homo8_from_rotations
 from posenet_lab.sequences import Sequence
 
@@ -198,10 +199,6 @@ def initial_state(sequence: Sequence, world_R_imu: np.ndarray, t0: float,
     ranges = sequence.range_finder
     j = min(int(np.searchsorted(ranges.t, t0)), len(ranges.t) - 1)
     return np.array([0.0, 0.0, 0.0, ranges.distance[j] * world_R_imu[2, 2]]), P0
-
-
-def to_grey(image: np.ndarray) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(image)).float().div_(255.0)[None, None]
 
 
 __all__ = ["INITS", "VioSettings", "VioTrack", "check_inputs", "initial_state", "run_estimator"]

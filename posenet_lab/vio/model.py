@@ -28,14 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from posenet_lab.baselines.motion import skew
+
 GRAVITY = np.array([0.0, 0.0, 9.81])  # m/s², world z down
 E3 = np.array([0.0, 0.0, 1.0])
 STATE = ("u", "v", "w", "h")  # the order of the state vector
-
-
-def skew(w: np.ndarray) -> np.ndarray:
-    """``[w]×``: ``skew(w) @ x == np.cross(w, x)``."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 @dataclass(frozen=True)
@@ -134,4 +131,4 @@ def translation_model(x: np.ndarray, pair: PairGeometry, model: DragModel) -> tu
 
 
 __all__ = ["DragModel", "GRAVITY", "PairGeometry", "STATE", "accel_model", "camera_height",
-           "camera_mean_velocity_body", "range_model", "skew", "translation_model"]
+           "camera_mean_velocity_body", "range_model", "translation_model"]
