@@ -1,6 +1,6 @@
 # python -m posenet_lab.evaluate run=RUN_DIR data.root=DIR [backend=onnx] [baselines=[sift,orb]]
 run: null                # a training run (RUN_DIR); null evaluates the baselines alone
-ckpt: best               # best | last | a checkpoint path
+ckpt: best               # best | last | calibrated (posenet_lab.calibrate) | a checkpoint path
 backend: torch           # torch (eager) | onnx (ONNX Runtime) | torch_export (a torch.export program)
 data:
   root: ???              # one data set: a native (zarr) folder, or PoseNet_Planar folders

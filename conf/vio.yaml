@@ -9,7 +9,7 @@ defaults:
   - _self_
 
 run: null                # a training run (RUN_DIR) for measurement=network
-ckpt: best               # best | last | a checkpoint path
+ckpt: best               # best | last | calibrated (posenet_lab.calibrate) | a checkpoint path
 sequence: ???            # a flight: a EuRoC / UZH-FPV folder or a ROS bag (posenet_lab.sequences), with IMU and range
 sequence_format: auto
 sequence_settings: {}

@@ -4,7 +4,8 @@ A run folder (``RUN_DIR``) holds::
 
     config.yaml           the run's resolved config, written by ``train()`` before any work (the model is always
                           rebuilt from it, never from today's defaults); older runs have only .hydra/config.yaml
-    checkpoints/          epoch_NNN.ckpt (the best by val/epe) and last.ckpt
+    checkpoints/          epoch_NNN.ckpt (the best by val/epe) and last.ckpt; calibrated.ckpt (a checkpoint with a
+                          recalibrated sigma, written by posenet_lab.calibrate beside calibration/)
     metrics.json          the final and test metrics
     export/               model.onnx, model.pt2, model.torchscript.pt, io.json, README.md
     eval/<data set>/      metrics.json, predictions.npz and plots of each evaluation
@@ -35,6 +36,7 @@ from posenet_lab.models.export import (
 CONFIG_FILE = "config.yaml"
 HYDRA_CONFIG = Path(".hydra") / "config.yaml"
 ONNX_TOLERANCE = 1e-4
+CALIBRATED_CHECKPOINT = "calibrated.ckpt"
 
 
 class RunError(RuntimeError):
@@ -89,8 +91,15 @@ def loss_name(loss_cfg: DictConfig) -> str:
 
 
 def find_checkpoint(run_dir: str | Path, which: str = "best") -> Path:
-    """``best`` (the checkpoint callback's choice), ``last``, or a path."""
+    """``best`` (the checkpoint callback's choice), ``last``, ``calibrated`` (written by ``posenet_lab.calibrate``),
+    or a path."""
     run_dir = Path(run_dir)
+    if which == "calibrated":
+        path = run_dir / "checkpoints" / CALIBRATED_CHECKPOINT
+        if not path.exists():
+            raise RunError(f"ckpt=calibrated: {str(path)!r} does not exist; write it with "
+                           f"python -m posenet_lab.calibrate run={run_dir}")
+        return path
     if which not in ("best", "last"):
         path = Path(which)
         if not path.exists():
@@ -99,7 +108,7 @@ def find_checkpoint(run_dir: str | Path, which: str = "best") -> Path:
     folder = run_dir / "checkpoints"
     last = folder / "last.ckpt"
     if which == "best":
-        best = sorted(p for p in folder.glob("*.ckpt") if p.name != "last.ckpt")
+        best = sorted(p for p in folder.glob("*.ckpt") if p.name not in ("last.ckpt", CALIBRATED_CHECKPOINT))
         if best:
             return best[-1]
     if last.exists():
@@ -129,7 +138,9 @@ def check_checkpoint_fits(net: nn.Module, checkpoint: dict, path: str | Path, mo
     The checkpoint's model is named from its run folder's config (``<run>/checkpoints/<file>``) when it has one.
     """
     state, own = network_state(checkpoint), net.state_dict()
-    missing = [k for k in own if k not in state]
+    optional = {f"{name}.{key}".lstrip(".") for name, module in net.named_modules()
+                for key in getattr(module, "optional_state", ())}  # filled in by the module when absent
+    missing = [k for k in own if k not in state and k not in optional]
     unexpected = [k for k in state if k not in own]
     wrong = [f"{k} {tuple(state[k].shape)} for {tuple(v.shape)}" for k, v in own.items()
              if k in state and tuple(state[k].shape) != tuple(v.shape)]
@@ -262,6 +273,9 @@ def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None 
           "model": getattr(net, "name", type(net).__name__), "image_size": [height, width], "batch": "dynamic",
           "checkpoint": str(checkpoint) if checkpoint else None, "max_abs_difference_to_eager": differences,
           "files": ["model.onnx", "model.pt2", "model.torchscript.pt"]}
+    head = getattr(net, "scale_head", None)
+    if head is not None:
+        io["sigma_calibrated"] = bool(head.calibrated)  # by posenet_lab.calibrate (the checkpoint's calibration.json)
     (out_dir / "io.json").write_text(json.dumps(io, indent=2) + "\n")
     signature = ", ".join(f"{name} {text.split(' float32')[0]}" for name, text in outputs.items())
     (out_dir / "README.md").write_text(

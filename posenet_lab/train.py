@@ -107,6 +107,11 @@ def initialise_from(net, source: str, train_only) -> str | None:
             raise ConfigError(f"init_from={source!r}: checkpoint {str(path)!r} does not fit this model: "
                               f"{len(untrained)} weight(s) missing outside train_only={list(train_only or [])} "
                               f"(first: {untrained[:1]}), {len(unexpected)} left over (first: {unexpected[:1]})")
+        head = getattr(net, "scale_head", None)
+        if head is not None and head.calibrated:  # training changes what the map was fitted to
+            head.set_calibration(None, None)
+            log.info("init_from=%s: the sigma recalibration of %s is dropped (calibrate the new run again)",
+                     source, path)
     if train_only:
         names = list(train_only) if not isinstance(train_only, str) else [train_only]
         chosen = 0
