@@ -40,11 +40,11 @@ from posenet_lab.models.export import as_arrays
 from posenet_lab.models.uncertainty import CALIBRATION_KNOTS, LOG_SCALE_MAX, LOG_SCALE_MIN
 from posenet_lab.runs import (
     CALIBRATED_CHECKPOINT,
-    RunError,
     export_network,
     find_checkpoint,
     load_checkpoint,
     load_network,
+    resolve_run,
     run_config,
 )
 
@@ -114,7 +114,7 @@ def predict(net, dataset, limit: int | None, batch_size: int) -> tuple[np.ndarra
 
 def calibrate(cfg: DictConfig) -> dict:
     """Fit the map, write the calibrated checkpoint, its export and ``calibration/``; returns ``metrics.json``."""
-    run_dir = Path(cfg.run)
+    run_dir = resolve_run(cfg.run)
     run_cfg = run_config(run_dir)
     source = find_checkpoint(run_dir, str(cfg.ckpt))
     if source.name == CALIBRATED_CHECKPOINT:

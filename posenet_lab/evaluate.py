@@ -27,7 +27,7 @@ from posenet_lab.geometry import homo8_attitude, homo8_translation, with_transla
 from posenet_lab.metrics.evaluation import method_metrics
 from posenet_lab.models.cascade_io import default_intrinsics
 from posenet_lab.registry import Registry, UnknownEntryError
-from posenet_lab.runs import Run, RunError, load_network, run_config
+from posenet_lab.runs import Run, RunError, load_network, resolve_run, run_config
 
 log = logging.getLogger(__name__)
 
@@ -122,7 +122,7 @@ def evaluate(cfg: DictConfig) -> dict:
             raise EvaluationError(str(error)) from None
     root = Path(cfg.data.root)
     dataset = PairDataset(root, cfg.data.format, cfg.data.target, bool(cfg.data.get("skip_incomplete", False)))
-    run_dir = Path(cfg.run) if cfg.run else None
+    run_dir = resolve_run(cfg.run)
     name = cfg.data.name or dataset_name(root)
     out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)
     try:
@@ -296,7 +296,7 @@ def _is_sweep(root: Path) -> bool:
 @reports_errors
 def main(cfg: DictConfig) -> None:
     if cfg.run:
-        run_config(cfg.run)  # fails early, naming the folder, when it is not a run
+        run_config(resolve_run(cfg.run))  # fails early, naming the folder, when it is not a run
     evaluate(cfg)
 
 

@@ -25,7 +25,7 @@ from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
 from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.registry import UnknownEntryError
-from posenet_lab.runs import Run
+from posenet_lab.runs import Run, resolve_run
 from posenet_lab.sequences import open_sequence
 
 log = logging.getLogger(__name__)
@@ -79,7 +79,7 @@ def fly(cfg: DictConfig) -> dict:
         except UnknownEntryError as error:
             raise FlightError(str(error)) from None
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
-    run_dir = Path(cfg.run) if cfg.run else None
+    run_dir = resolve_run(cfg.run)
     if run_dir is not None:
         Run(run_dir).checkpoint(cfg.ckpt)  # a run without checkpoints fails here, naming the folder
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))

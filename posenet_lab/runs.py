@@ -37,10 +37,95 @@ CONFIG_FILE = "config.yaml"
 HYDRA_CONFIG = Path(".hydra") / "config.yaml"
 ONNX_TOLERANCE = 1e-4
 CALIBRATED_CHECKPOINT = "calibrated.ckpt"
+PRETRAINED_PREFIX = "pretrained/"
+PRETRAINED_DIR = Path(__file__).parent / "pretrained"  # shipped: <name>/config.yaml, weights.pt, manifest.json, README
+PRETRAINED_WEIGHTS = "weights.pt"
+PRETRAINED_RUNS = Path("outputs/runs/pretrained")
 
 
 class RunError(RuntimeError):
     """A run folder without what is needed (config, checkpoint) or with a corrupt checkpoint."""
+
+
+def pretrained_names() -> list[str]:
+    """The networks shipped with the package (``run=pretrained/<name>``)."""
+    return sorted(p.name for p in PRETRAINED_DIR.iterdir() if (p / PRETRAINED_WEIGHTS).is_file()) \
+        if PRETRAINED_DIR.is_dir() else []
+
+
+def resolve_run(value: str | Path | None) -> Path | None:
+    """The run folder that ``run=`` names: a path, or ``pretrained/<name>`` for a network shipped with the package
+    (a local folder of that name wins). A shipped network becomes a run folder under ``outputs/runs/pretrained/``
+    on first use, so that evaluations, flights and exports are written there and never into the package."""
+    if value is None or str(value) == "":
+        return None
+    path = Path(value)
+    text = str(value)
+    if text.startswith(PRETRAINED_PREFIX) and not path.exists():
+        return materialise_pretrained(text[len(PRETRAINED_PREFIX):].strip("/"))
+    return path
+
+
+def materialise_pretrained(name: str, into: Path | None = None) -> Path:
+    """``<into>/<name>/`` (default ``outputs/runs/pretrained``) as a run folder: the shipped ``config.yaml`` and the
+    weights as ``checkpoints/pretrained.ckpt``, checked against the manifest's SHA-256; returns the folder."""
+    import hashlib
+    import os
+    import shutil
+
+    source = PRETRAINED_DIR / name
+    if not name or not (source / PRETRAINED_WEIGHTS).is_file():
+        raise RunError(f"run={PRETRAINED_PREFIX}{name}: no such shipped network; available: "
+                       f"{[PRETRAINED_PREFIX + n for n in pretrained_names()]}")
+    expected = json.loads((source / "manifest.json").read_text())["sha256"]
+    target = Path(into or PRETRAINED_RUNS) / name
+    checkpoint = target / "checkpoints" / "pretrained.ckpt"
+    if checkpoint.is_file() and hashlib.sha256(checkpoint.read_bytes()).hexdigest() == expected \
+            and (target / CONFIG_FILE).is_file():
+        return target
+    data = (source / PRETRAINED_WEIGHTS).read_bytes()
+    if hashlib.sha256(data).hexdigest() != expected:
+        raise RunError(f"{str(source / PRETRAINED_WEIGHTS)!r} does not match its manifest's SHA-256: the package is "
+                       "damaged; reinstall it")
+    checkpoint.parent.mkdir(parents=True, exist_ok=True)
+    for file, out in ((source / CONFIG_FILE, target / CONFIG_FILE), (source / "README.md", target / "README.md")):
+        shutil.copyfile(file, out.with_name(f".{out.name}.partial"))
+        os.replace(out.with_name(f".{out.name}.partial"), out)
+    partial = checkpoint.with_name(".pretrained.ckpt.partial")
+    partial.write_bytes(data)
+    os.replace(partial, checkpoint)
+    return target
+
+
+def pack_pretrained(run_dir: str | Path, which: str, name: str, dest: Path | None = None) -> Path:
+    """Ship a run's network: ``<dest>/<name>/`` (default ``posenet_lab/pretrained``) with the run's ``config.yaml``,
+    ``weights.pt`` (the network's weights only, no optimizer state; loads with ``weights_only=True``) and
+    ``manifest.json`` (its SHA-256, the source run and checkpoint, the run's final metrics). The README beside them
+    (how it was trained, what it scores) is written by hand."""
+    import hashlib
+    import io
+
+    run_dir = Path(run_dir)
+    source = find_checkpoint(run_dir, which)
+    checkpoint = load_checkpoint(source)
+    weights = {"state_dict": {k: v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}}
+    if "sigma_calibration" in checkpoint:
+        weights["sigma_calibration"] = checkpoint["sigma_calibration"]
+    buffer = io.BytesIO()
+    torch.save(weights, buffer)
+    data = buffer.getvalue()
+    out = Path(dest or PRETRAINED_DIR) / name
+    out.mkdir(parents=True, exist_ok=True)
+    (out / PRETRAINED_WEIGHTS).write_bytes(data)
+    OmegaConf.save(run_config(run_dir), out / CONFIG_FILE)
+    metrics = Run(run_dir).metrics()
+    manifest = {"name": name, "sha256": hashlib.sha256(data).hexdigest(), "source_run": str(run_dir),
+                "source_checkpoint": str(source), "model": run_config(run_dir).model.get("name"),
+                "metrics": {k: v for k, v in metrics.get("metrics", {}).items()  # the training's sigma was raw
+                            if k.startswith(("val/", "test/")) and "sigma" not in k},
+                "sigma_calibration": checkpoint.get("sigma_calibration")}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    return out
 
 
 def config_path(run_dir: str | Path) -> Path | None:
@@ -304,7 +389,11 @@ __all__ = [
     "load_checkpoint",
     "load_network",
     "loss_name",
+    "materialise_pretrained",
     "network_state",
+    "pack_pretrained",
+    "pretrained_names",
+    "resolve_run",
     "run_config",
     "write_config",
 ]

@@ -34,6 +34,7 @@ from data_gen.flights import camera as cam
 from data_gen.fly import all_render_poses, make_renderer, simulate
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
+from posenet_lab.runs import resolve_run
 from posenet_lab.flight.run import to_grey
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
 
@@ -122,7 +123,7 @@ def closed_loop(cfg: DictConfig) -> dict:
             raise VioError(f"controller.{key}={value!r} must be a number >= 0")
     if not controller_cfg.get("attitude_time_constant_s", 1.0) > 0:
         raise VioError("controller.attitude_time_constant_s must be positive")
-    run_dir = Path(cfg.run) if cfg.run else None
+    run_dir = resolve_run(cfg.run)
     fly_cfg = OmegaConf.merge(cfg, {"out": str(cfg.out or "unused"), "format": "euroc", "camera": "down"})
     sim = simulate(fly_cfg, check_out=False)  # validates the flight, vehicle, sensors and camera settings
     plan = sim.plan

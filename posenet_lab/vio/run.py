@@ -21,6 +21,7 @@ from posenet_lab.cli import reports_errors
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.registry import UnknownEntryError
+from posenet_lab.runs import resolve_run
 from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 
@@ -86,7 +87,7 @@ def vio(cfg: DictConfig) -> dict:
     names = estimator_names(cfg)
     settings = settings_from(cfg)
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
-    run_dir = Path(cfg.run) if cfg.run else None
+    run_dir = resolve_run(cfg.run)
     if "network" in names and run_dir is None:
         raise VioError("measurement=network needs run=RUN_DIR (a trained network); pass run=, or measurement=sift / "
                        "none with baselines=[] to run without one")
