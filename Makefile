@@ -6,7 +6,7 @@ TORCH_SPEC ?= torch
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-all benchmark clean
+.PHONY: install demo test test-all benchmark gpu-check clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.evaluate
 	$(BIN)/python -m benchmarks.warp
 	$(BIN)/python -m benchmarks.fly
+
+# At most about 5 minutes on whatever GPU it finds (benchmarks/gpu_check.py); without one, a CPU dry run of the same code.
+gpu-check: $(STAMP)
+	$(BIN)/python -m benchmarks.gpu_check
 
 clean:
 	rm -rf $(VENV) outputs .pytest_cache

@@ -8,8 +8,9 @@ For every paper row (Tables I, II and IV):
 
 Each figure is printed next to a reference measured in the same run: the same blocks' convolutions and fully
 connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
-The paper's implementation measured on the 2-core development machine (from the models issue) is printed
-beside the rows it was measured for. On a CUDA machine the GPU figures are added.
+With ``--published DIR`` (a checkout of github.com/tudelft/PoseNet_Planar), the paper's own implementation of
+Table I row 6 and Table II rows 4 and 6 is timed in the same run on the same inputs (``benchmarks/published.py``),
+right after ours, and the ratios are printed. On a CUDA machine the GPU figures are added.
 """
 
 from __future__ import annotations
@@ -38,8 +39,6 @@ from posenet_lab.models.export import (
 
 PAPER_ROWS = [f"table1_row{i}" for i in range(1, 9)] + [f"table2_row{i}" for i in range(1, 7)]
 PAPER_ROWS += ["table4_row1", "table4_row2"]
-# The implementation published with the paper on the 2-core machine (ms): training step, batch-1 inference.
-PUBLISHED_MS = {"table1_row6": (631, 5.4), "table2_row6": (565, 4.7), "table2_row4": (828, 7.8)}
 
 
 def median_ms(fn, repeats: int, warmup: int = 2) -> float:
@@ -124,7 +123,25 @@ def inference_forms(model, workdir: Path) -> dict:
     }
 
 
-def bench_row(name: str, repeats: int, devices: list[str]) -> dict:
+def bench_published(published, name: str, model, batch, repeats: int) -> dict:
+    """The published implementation of row ``name`` on the same inputs as ours (CPU), or ``{}``."""
+    from benchmarks import published as paper_code
+
+    torch.manual_seed(0)
+    share = str(compose("train", [f"model={name}"]).model.get("share", "none"))
+    net = paper_code.build(published, name, share, tuple(model.image_hw))
+    if net is None:
+        return {}
+    data = PoseNetModule.training_batch({"img1": batch[0], "img2": batch[1], "homo8": batch[2]}, bidirectional=True)
+    half = len(batch[0])
+    inputs = (data.img1[:half], data.img2[:half], data.pose_input[:half], data.pose_input[half:])
+    row = {"published_train_step_ms": median_ms(paper_code.make_step(published, net, inputs), repeats)}
+    one = example_inputs(model, batch=1)
+    row["published_infer_ms"] = median_ms(paper_code.make_inference(net, one), 20 * repeats, warmup=5)
+    return row
+
+
+def bench_row(name: str, repeats: int, devices: list[str], published=None) -> dict:
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model)
     row: dict = {"model": name}
@@ -149,9 +166,8 @@ def bench_row(name: str, repeats: int, devices: list[str]) -> dict:
 
         with torch.inference_mode():
             row["cuda_infer_eager_ms"] = median_ms(gpu_infer, 20 * repeats, warmup=10)
-    published = PUBLISHED_MS.get(name)
-    if published:
-        row["published_train_step_ms"], row["published_infer_ms"] = published
+    if published is not None:
+        row.update(bench_published(published, name, model.cpu(), training_batch(model), repeats))
     return row
 
 
@@ -180,12 +196,19 @@ def main() -> None:
     parser.add_argument("--models", default=",".join(PAPER_ROWS), help="comma-separated model configs")
     parser.add_argument("--repeats", type=int, default=5, help="timed training steps per figure")
     parser.add_argument("--out", default="outputs/benchmarks/models.json")
+    parser.add_argument("--published", metavar="DIR", help="a checkout of github.com/tudelft/PoseNet_Planar: time "
+                        "its Table I row 6 and Table II rows 4 and 6 in the same run")
     args = parser.parse_args()
+    published = None
+    if args.published:
+        from benchmarks import published as paper_code
+
+        published = paper_code.load(args.published)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, devices {devices}; times in ms (median)")
     rows = []
     for name in args.models.split(","):
-        rows.append(bench_row(name.strip(), args.repeats, devices))
+        rows.append(bench_row(name.strip(), args.repeats, devices, published))
         r = rows[-1]
         print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, bare blocks "
               f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
@@ -196,7 +219,8 @@ def main() -> None:
         if "published_train_step_ms" in r:
             best = min(r[k] for k in r if k.startswith("infer_"))
             print(f"{r['model']}: training step {r['train_step_ms'] / r['published_train_step_ms']:.2f}x the published "
-                  f"implementation (target <= 0.5), fastest batch-1 inference {best / r['published_infer_ms']:.2f}x")
+                  f"implementation's in this run (target <= 0.5), fastest batch-1 inference "
+                  f"{best / r['published_infer_ms']:.2f}x")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=2) + "\n")

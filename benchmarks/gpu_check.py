@@ -1,0 +1,187 @@
+"""What one GPU gives, in at most about 5 minutes: ``make gpu-check`` (``python -m benchmarks.gpu_check``).
+
+On whatever CUDA device it finds, for the rows of the paper's GPU experiments (Table I row 6, Table II rows 4 and 6;
+Table III row 4 is Table II row 4 self-supervised), it prints:
+- training samples/s of the paper's step (both directions, photometric multi-stage loss, Adam) at batch 16, 64 and
+  256 pairs, in float32, under bf16 autocast, and ``torch.compile``d (bf16), with the peak memory of each;
+- online generation: pairs/s of the batched torch renderer (100 renders per exposure) on the device;
+- batch-1 latency: eager, ONNX Runtime (its CUDA provider when installed, else it says which it used), and a
+  ``torch.export`` program;
+- the projected minutes to the paper's sample count (25 epochs x 82,172 pairs x 2 directions) at the best rate.
+Every figure of a row is measured in the same run as the others, so they compare with each other, not with a
+figure from another day or card. Steps whose turn comes after ``--budget-s`` are skipped and marked so.
+
+Without a GPU it says so and runs a dry run of the same code on the CPU: the same functions, batch 2, one timed
+step, ``torch.compile`` with the ``eager`` backend (no C++ toolchain needed), so that CI checks the code paths the
+GPU run takes. The dry run's figures are not GPU figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from hydra.utils import instantiate
+
+from benchmarks.models import make_step, training_batch
+from posenet_lab.configs import compose
+from posenet_lab.models.export import example_inputs, export_onnx, export_program
+
+ROWS = {"table1_row6": "Table I row 6", "table2_row4": "Table II row 4 / Table III row 4", "table2_row6": "Table II row 6"}
+PAPER_SAMPLES = 25 * 82172 * 2  # epochs x training pairs x directions
+MODES = ("fp32", "bf16", "compiled")
+
+
+def timed(fn, repeats: int, warmup: int, device: str) -> float:
+    """Median seconds of ``fn`` (synchronised on CUDA)."""
+    def run():
+        fn()
+        if device == "cuda":
+            torch.cuda.synchronize()
+    for _ in range(warmup):
+        run()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, compile_backend: str) -> dict:
+    """Samples/s (both directions: 2 per pair) and peak memory of the paper's step at ``pairs`` pairs."""
+    torch.manual_seed(0)
+    model = instantiate(compose("train", [f"model={name}"]).model).to(device).train()
+    model = model.to(memory_format=torch.channels_last) if device == "cuda" else model
+    if device == "cuda":
+        torch.cuda.reset_peak_memory_stats()
+    step = make_step(model, training_batch(model, pairs=pairs, device=device), mode != "fp32", device)
+    if mode == "compiled":
+        step = torch.compile(step, backend=compile_backend)
+    seconds = timed(step, repeats, warmup=2 if mode == "compiled" else 1, device=device)
+    out = {"samples_per_s": 2 * pairs / seconds, "step_ms": 1000 * seconds}
+    if device == "cuda":
+        out["peak_memory_gib"] = torch.cuda.max_memory_allocated() / 2**30
+    return out
+
+
+def latency(name: str, device: str, repeats: int, workdir: Path) -> dict:
+    """Batch-1 milliseconds: eager, ONNX Runtime and a ``torch.export`` program."""
+    import onnxruntime as ort
+
+    model = instantiate(compose("train", [f"model={name}"]).model).eval()
+    inputs = example_inputs(model, batch=1)
+    onnx_path = export_onnx(model, workdir / f"{name}.onnx")
+    program = export_program(model, workdir / f"{name}.pt2").module()
+    wanted = "CUDAExecutionProvider" if device == "cuda" else "CPUExecutionProvider"
+    provider = wanted if wanted in ort.get_available_providers() else "CPUExecutionProvider"
+    session = ort.InferenceSession(str(onnx_path), providers=[provider])
+    feeds = {n: x.numpy() for n, x in zip(("img1", "img2", "pose"), inputs)}
+    model, program_inputs = model.to(device), [x.to(device) for x in inputs]
+    program = program.to(device) if hasattr(program, "to") else program
+    with torch.inference_mode():
+        out = {"eager_ms": 1000 * timed(lambda: model(*program_inputs), repeats, 3, device),
+               "torch_export_ms": 1000 * timed(lambda: program(*program_inputs), repeats, 3, device)}
+    out["onnxruntime_ms"] = 1000 * timed(lambda: session.run(None, feeds), repeats, 3, "cpu")
+    out["onnxruntime_provider"] = provider
+    return out
+
+
+def online_generation(device: str, pairs: int) -> float:
+    """Pairs/s of the batched torch renderer, 100 renders per exposure (``data_gen=paper``), on ``device``."""
+    from benchmarks.data_gen import timed_records
+
+    _, rate = timed_records(["renderer=torch", f"device={device}"], pairs)
+    return rate
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--budget-s", type=float, default=270.0, help="skip what would start after this (seconds)")
+    parser.add_argument("--out", default="outputs/benchmarks/gpu_check.json")
+    parser.add_argument("--rows", default=",".join(ROWS))
+    args = parser.parse_args(argv)
+    gpu = torch.cuda.is_available()
+    device = "cuda" if gpu else "cpu"
+    card = torch.cuda.get_device_name() if gpu else None
+    batches, repeats, backend = ((16, 64, 256), 5, "inductor") if gpu else ((2,), 1, "eager")
+    start = time.perf_counter()
+    print(f"torch {torch.__version__}; " + (f"GPU: {card}" if gpu else
+          "no GPU found (torch.cuda.is_available() is False): a CPU dry run of the same code paths, batch 2; its "
+          "figures are not GPU figures"), flush=True)
+    results: dict = {"device": card or "cpu (dry run)", "torch": torch.__version__, "dry_run": not gpu, "rows": {}}
+    rows = [r.strip() for r in args.rows.split(",")]
+    for name in rows:
+        row = results["rows"].setdefault(name, {"paper": ROWS.get(name, name), "train": {}})
+        for pairs in batches:
+            for mode in MODES:
+                key = f"{mode}_b{pairs}"
+                if time.perf_counter() - start > args.budget_s:
+                    row["train"][key] = "skipped (budget)"
+                    continue
+                try:
+                    row["train"][key] = training_rate(name, pairs, mode, device, repeats, backend)
+                except torch.cuda.OutOfMemoryError:
+                    row["train"][key] = "out of memory"
+                    torch.cuda.empty_cache()
+                print(f"  {name} {key}: {row['train'][key]}", flush=True)
+    for name in rows:
+        row = results["rows"][name]
+        if time.perf_counter() - start > args.budget_s:
+            row["latency"] = "skipped (budget)"
+            continue
+        with tempfile.TemporaryDirectory() as tmp:
+            row["latency"] = latency(name, device, 20 * repeats, Path(tmp))
+        rates = [v["samples_per_s"] for v in row["train"].values() if isinstance(v, dict)]
+        if rates:
+            row["best_samples_per_s"] = max(rates)
+            row["paper_scale_minutes"] = PAPER_SAMPLES / max(rates) / 60
+    results["online_generation_pairs_per_s"] = (
+        online_generation(device, 40 if gpu else 2) if time.perf_counter() - start <= args.budget_s
+        else "skipped (budget)")
+    results["seconds"] = time.perf_counter() - start
+    print(report(results))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out}")
+    return results
+
+
+def _cell(value, key: str, digits: int = 0) -> str:
+    return f"{value[key]:.{digits}f}" if isinstance(value, dict) else str(value)
+
+
+def report(results: dict) -> str:
+    """The table for the README (samples/s; peak GiB in brackets on a GPU)."""
+    keys = sorted({k for row in results["rows"].values() for k in row["train"]},
+                  key=lambda k: (int(k.split("_b")[1]), MODES.index(k.split("_b")[0])))
+    lines = [f"device: {results['device']} (torch {results['torch']})",
+             "| row | " + " | ".join(keys) + " | batch-1 eager / ORT / torch.export ms | minutes to paper scale |",
+             "|---|" + "---|" * (len(keys) + 2)]
+    for name, row in results["rows"].items():
+        cells = []
+        for k in keys:
+            v = row["train"].get(k)
+            cell = _cell(v, "samples_per_s")
+            if isinstance(v, dict) and "peak_memory_gib" in v:
+                cell += f" ({v['peak_memory_gib']:.1f})"
+            cells.append(cell)
+        lat = row.get("latency")
+        lat_cell = (f"{lat['eager_ms']:.2f} / {lat['onnxruntime_ms']:.2f} ({lat['onnxruntime_provider']}) / "
+                    f"{lat['torch_export_ms']:.2f}" if isinstance(lat, dict) else str(lat))
+        minutes = f"{row['paper_scale_minutes']:.0f}" if "paper_scale_minutes" in row else "–"
+        lines.append(f"| {name} ({row['paper']}) | " + " | ".join(cells) + f" | {lat_cell} | {minutes} |")
+    gen = results["online_generation_pairs_per_s"]
+    lines.append(f"online generation (torch renderer, 100 renders per exposure): "
+                 f"{gen:.1f} pairs/s" if isinstance(gen, float) else f"online generation: {gen}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""The benchmark scripts' code paths (their figures are not asserted: no test may depend on timing).
+
+``make gpu-check`` must run the same functions on a machine without a GPU (a CPU dry run), and the published
+implementation's driver must build and step the paper's networks when a checkout of it is at hand."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+import torch
+
+from benchmarks import gpu_check
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="the dry run is what a machine without a GPU runs")
+def test_gpu_check_dry_runs_every_code_path_on_the_cpu(tmp_path, capsys):
+    results = gpu_check.main(["--rows", "table1_row6", "--out", str(tmp_path / "g.json")])
+    printed = capsys.readouterr().out
+    assert "no GPU found" in printed and "| table1_row6 (Table I row 6) |" in printed
+    assert results["dry_run"] is True and json.loads((tmp_path / "g.json").read_text())["device"] == "cpu (dry run)"
+    train = results["rows"]["table1_row6"]["train"]
+    assert set(train) == {"fp32_b2", "bf16_b2", "compiled_b2"}
+    assert all(v["samples_per_s"] > 0 for v in train.values())
+    latency = results["rows"]["table1_row6"]["latency"]
+    assert latency["onnxruntime_provider"] == "CPUExecutionProvider" and latency["torch_export_ms"] > 0
+    assert results["rows"]["table1_row6"]["paper_scale_minutes"] > 0
+    assert results["online_generation_pairs_per_s"] > 0
+
+
+def test_gpu_check_marks_what_its_budget_leaves_out(tmp_path):
+    results = gpu_check.main(["--rows", "table2_row6", "--budget-s", "0", "--out", str(tmp_path / "g.json")])
+    assert set(results["rows"]["table2_row6"]["train"].values()) == {"skipped (budget)"}
+    assert results["rows"]["table2_row6"]["latency"] == "skipped (budget)"
+    assert "skipped (budget)" in gpu_check.report(results)
+
+
+PUBLISHED = os.environ.get("POSENET_PLANAR_DIR")
+
+
+@pytest.mark.skipif(not PUBLISHED or not Path(PUBLISHED, "models").is_dir(),
+                    reason="set POSENET_PLANAR_DIR to a checkout of github.com/tudelft/PoseNet_Planar")
+def test_the_published_implementation_builds_and_steps_each_row():
+    from hydra.utils import instantiate
+
+    from benchmarks import published
+    from benchmarks.models import training_batch
+    from posenet_lab.configs import compose
+    from posenet_lab.training import PoseNetModule
+
+    modules = published.load(PUBLISHED)
+    for row in published.ROWS:
+        model = instantiate(compose("train", [f"model={row}"]).model)
+        net = published.build(modules, row, "none", tuple(model.image_hw))
+        img1, img2, homo8 = training_batch(model, pairs=2)
+        data = PoseNetModule.training_batch({"img1": img1, "img2": img2, "homo8": homo8}, bidirectional=True)
+        before = [p.detach().clone() for p in net.parameters()]
+        published.make_step(modules, net, (data.img1[:2], data.img2[:2], data.pose_input[:2], data.pose_input[2:]))()
+        assert any(not torch.equal(a, b) for a, b in zip(before, net.parameters()))  # Adam moved the weights
