@@ -13,3 +13,4 @@ num_pairs: null          # {train: N, val: N, test: N} to change the preset's sp
 augment: null            # photometric augmentation on the training device: null | camera (posenet_lab.data.augment)
 augment_settings: null   # e.g. {gamma: [0.8, 1.25], noise_std: 0.01}
 skip_incomplete: false   # posenet_planar: leave out pairs missing a file (default: refuse the folder, naming it)
+cache: none              # none (loader workers read storage) | device: every split as uint8 tensors on the training device

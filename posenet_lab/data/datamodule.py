@@ -10,6 +10,7 @@ from torch.utils.data import DataLoader
 
 from .augment import build_augmentation
 from .dataset import PairDataset
+from .device_cache import CACHES, CachedBatches, DeviceCache
 from .embedded import ensure_generated
 from .sampler import ChunkShuffleSampler
 
@@ -32,6 +33,8 @@ class PairDataModule(L.LightningDataModule):
         augment, augment_settings: photometric augmentation of the training batches on the training device
             (:mod:`posenet_lab.data.augment`; ``None``: off, as the paper).
         skip_incomplete: PoseNet_Planar pairs missing a file are left out instead of refusing the folder.
+        cache: ``none`` (read from storage by loader workers) or ``device``: every split held as uint8 tensors on
+            the training device and batched there (:mod:`posenet_lab.data.device_cache`; the same batches).
     """
 
     def __init__(
@@ -49,8 +52,11 @@ class PairDataModule(L.LightningDataModule):
         augment: str | None = None,
         augment_settings: dict | None = None,
         skip_incomplete: bool = False,
+        cache: str = "none",
     ) -> None:
         super().__init__()
+        if cache not in CACHES:
+            raise ValueError(f"data.cache={cache!r} is unknown; expected one of {list(CACHES)}")
         if generate is not None and format != "native":
             raise ValueError(f"data.generate={generate!r} writes native data sets; data.format must be 'native'")
         if int(batch_size) < 1:
@@ -63,6 +69,8 @@ class PairDataModule(L.LightningDataModule):
         self.datasets: dict[str, PairDataset] = {}
         self._prepared = False
         self.skip_incomplete = bool(skip_incomplete)
+        self.cache = cache
+        self.caches: dict[str, DeviceCache] = {}
 
     def split_root(self, split: str) -> Path:
         return self.root / split
@@ -93,8 +101,15 @@ class PairDataModule(L.LightningDataModule):
         self.setup("fit")
         return self.datasets["train"].image_hw
 
-    def _loader(self, split: str, shuffle: bool) -> DataLoader:
+    def _loader(self, split: str, shuffle: bool) -> DataLoader | CachedBatches:
         dataset = self.datasets[split]
+        if self.cache == "device":
+            trainer = self.trainer
+            device = trainer.strategy.root_device if trainer is not None else "cpu"
+            if split not in self.caches:
+                self.caches[split] = DeviceCache(dataset, device)
+            rank, world = (trainer.global_rank, trainer.world_size) if trainer is not None else (0, 1)
+            return CachedBatches(self.caches[split], self.batch_size, shuffle, self.seed, rank, world)
         sampler = ChunkShuffleSampler(len(dataset), dataset.chunk_size, self.seed) if shuffle else None
         return DataLoader(
             dataset,
