@@ -1,15 +1,15 @@
 # @package _global_
-# What `make demo` runs: under 3 minutes on 2 CPU cores (data generation, test and export included), on the
-# embedded data, and visibly learning (final val EPE under half of predicting zero translation, for every seed
-# tried under two torch versions; see the README).
+# What `make demo` runs: about 3.5 minutes on 2 CPU cores (data generation, test and export included), on the
+# embedded data, visibly learning (final val EPE about half of predicting zero translation; see the README).
 #
 # The recipe is set for time to quality: a higher learning rate than the paper's 2e-4, ramped up over the first
-# epoch (optimizer.warmup_steps) and annealed by a cosine schedule over 7 epochs. Without the ramp, or at 2e-3,
-# Adam's first steps shift the ReLU biases of these Xavier-initialised networks by more than their activations'
-# spread and most units die (99.6 % zeros in the extractor's first level, measured): the network then predicts a
-# constant and sits at zero's EPE, which the earlier recipe (1e-3 from the first step, 14 epochs) did for several
-# epochs under some seeds and torch versions. Measured: 2e-3 + 32 warm-up steps stays at zero for 6 epochs;
-# 5e-4 / 8e-4 / 1.2e-3 / 1.6e-3 with the ramp end 6 epochs at 0.50 / 0.51 / 0.48 / 0.53 of zero (seed 0).
+# epoch (optimizer.warmup_steps) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
+# Measured, seeds 0/1/2 (val EPE / zero's): torch 2.13.0 0.500 / 0.463 / 0.460, torch 2.14.1 0.431 / 0.445 / 0.582;
+# the last sat at zero's EPE for 3 epochs before it learned. That plateau is the failure the ramp is for and it
+# still happens: at 2e-3, even with a ramp, training never leaves it, and the network is then dead (99.6 % zeros in
+# the extractor's first level, a constant prediction): Adam's first steps shift the ReLU biases of these
+# Xavier-initialised layers past their activations' small spread. At 6 epochs, seed 0, lr 5e-4 / 8e-4 / 1.2e-3 /
+# 1.6e-3 with the ramp end at 0.50 / 0.51 / 0.48 / 0.53 of zero.
 defaults:
   - override /data: quick
   - override /model: table2_row6
