@@ -202,7 +202,7 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
 @pytest.mark.parametrize("override,message", [
     ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),
     ("+optimizer.momentum=0.9", "optimizer: .*momentum"),
-    ("+scheduler.step_size=3", "scheduler: .*step_size"),
+    ("+scheduler.step_size=3", "scheduler: .*step_size.* drop it with '~scheduler.step_size'"),
     ("scheduler.interval=batch", "scheduler.interval='batch' must be epoch or step"),
     ("loss.weights=every", "loss.weights='every'"),
     ("data.augment=fog", "data.augment='fog' is unknown; expected one of \\['camera'\\]"),

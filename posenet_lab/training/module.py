@@ -8,6 +8,7 @@ network output it trains and whether it needs the warped images; the network say
 from __future__ import annotations
 
 import logging
+import re
 from collections.abc import Callable
 from pathlib import Path
 
@@ -30,6 +31,14 @@ SchedulerFactory = Callable[[torch.optim.Optimizer], object]
 
 class NonFiniteLossError(FloatingPointError):
     """Raised when the training loss is NaN or infinite (the last good checkpoint is kept)."""
+
+
+def _leftover_hint(group: str, error: Exception) -> str:
+    """For ``unexpected keyword argument 'x'``: the setting is most likely another class's, kept by an experiment
+    that set it (e.g. ``scheduler.milestones`` after ``scheduler=cosine``): say how to drop it."""
+    match = re.search(r"unexpected keyword argument '(\w+)'", str(error))
+    return (f" (a setting of another {group} left over, e.g. by the experiment: drop it with "
+            f"'~{group}.{match.group(1)}')") if match else ""
 
 
 class PoseNetModule(L.LightningModule):
@@ -81,12 +90,12 @@ class PoseNetModule(L.LightningModule):
         try:
             optimizer = self.optimizer_factory(probe)
         except (TypeError, ValueError) as error:
-            raise ValueError(f"optimizer: {error}") from None
+            raise ValueError(f"optimizer: {error}{_leftover_hint('optimizer', error)}") from None
         if self.scheduler_factory is not None:
             try:
                 self.scheduler_factory(optimizer)
             except (TypeError, ValueError) as error:
-                raise ValueError(f"scheduler: {error}") from None
+                raise ValueError(f"scheduler: {error}{_leftover_hint('scheduler', error)}") from None
 
     # ----------------------------------------------------------------------------------------------------------
 
