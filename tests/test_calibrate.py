@@ -131,7 +131,7 @@ def test_calibrate_writes_a_calibrated_checkpoint_and_export_and_keeps_the_sourc
         _, sigma_raw = raw(*inputs)
     session = ort.InferenceSession(str(run / "calibration" / "export" / "model.onnx"))
     onnx_t, onnx_sigma = session.run(None, dict(zip(("img1", "img2", "pose"), (x.numpy() for x in inputs))))
-    np.testing.assert_allclose(onnx_sigma, sigma.numpy(), rtol=1e-4)
+    np.testing.assert_allclose(onnx_sigma, sigma.numpy(), rtol=1e-3)  # exp of a log-scale from features
     np.testing.assert_allclose(onnx_t, t.numpy(), atol=1e-5)
     assert not np.allclose(sigma.numpy(), sigma_raw.numpy(), rtol=1e-2)
 

@@ -328,11 +328,11 @@ def test_final_metrics_are_logged_with_the_hyper_parameters(tmp_path, tiny_data)
 
 
 def test_run_hparams_are_flat_scalars():
-    config = OmegaConf.to_container(compose("train", ["experiment=quickstart"]), resolve=False)
+    config = OmegaConf.to_container(compose("train", ["experiment=paper/table2_row6"]), resolve=False)
     flat = run_hparams(config)
-    assert flat["model"] == "table2_row6" and flat["optimizer.lr"] == 1e-3
+    assert flat["model"] == "table2_row6" and flat["optimizer.lr"] == 2e-4
     assert flat["loss._target_"] == "posenet_lab.losses.SupervisedLoss"
-    assert flat["scheduler.milestones"] == "[8, 11]"
+    assert flat["scheduler.milestones"] == "[5, 10, 15, 20]"
     assert all(isinstance(v, bool | int | float | str) for v in flat.values())
 
 
