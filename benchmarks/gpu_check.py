@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ from pathlib import Path
 import torch
 from hydra.utils import instantiate
 
-from benchmarks.models import make_step, training_batch
+from benchmarks.models import make_step, median_ms, training_batch
 from posenet_lab.configs import compose
 from posenet_lab.models.export import example_inputs, export_onnx, export_program
 
@@ -38,19 +37,12 @@ MODES = ("fp32", "bf16", "compiled")
 
 
 def timed(fn, repeats: int, warmup: int, device: str) -> float:
-    """Median seconds of ``fn`` (synchronised on CUDA)."""
+    """Median seconds of ``fn`` (synchronised on CUDA), by :func:`benchmarks.models.median_ms`."""
     def run():
         fn()
         if device == "cuda":
             torch.cuda.synchronize()
-    for _ in range(warmup):
-        run()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return median_ms(run, repeats, warmup) / 1000
 
 
 def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, compile_backend: str) -> dict:

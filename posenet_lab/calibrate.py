@@ -35,7 +35,7 @@ from torch.utils.data import DataLoader, Subset
 from posenet_lab.cli import reports_errors
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_translation, without_prior
-from posenet_lab.metrics.uncertainty import COVERAGES, interval_halfwidth, nll, plot_calibration
+from posenet_lab.metrics.uncertainty import coverage, plot_calibration
 from posenet_lab.models.export import as_arrays
 from posenet_lab.models.uncertainty import CALIBRATION_KNOTS, LOG_SCALE_MAX, LOG_SCALE_MIN
 from posenet_lab.runs import (
@@ -85,13 +85,8 @@ def fit_map(log_scale: np.ndarray, abs_error: np.ndarray, coverage: float, std_p
 
 
 def coverage_summary(error: np.ndarray, sigma: np.ndarray, distribution: str) -> dict:
-    """Coverage at 1 and 2 sigma per axis, the NLL and the calibration curve (for the plots)."""
-    observed = [(np.abs(error) <= interval_halfwidth(p, sigma, distribution)).mean(axis=0).tolist() for p in COVERAGES]
-    return {"coverage_1sigma": (np.abs(error) <= sigma).mean(axis=0).tolist(),
-            "coverage_2sigma": (np.abs(error) <= 2 * sigma).mean(axis=0).tolist(),
-            "nll": float(nll(error, sigma, distribution).sum(axis=1).mean()),
-            "sigma_median": np.median(sigma, axis=0).tolist(),
-            "calibration": {"expected": COVERAGES.tolist(), "observed": observed}}
+    """The evaluation's coverage scores (:func:`posenet_lab.metrics.uncertainty.coverage`) and the median sigma."""
+    return {**coverage(error, sigma, distribution), "sigma_median": np.median(sigma, axis=0).tolist()}
 
 
 def predict(net, dataset, limit: int | None, batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

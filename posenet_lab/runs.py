@@ -117,10 +117,11 @@ def pack_pretrained(run_dir: str | Path, which: str, name: str, dest: Path | Non
     out = Path(dest or PRETRAINED_DIR) / name
     out.mkdir(parents=True, exist_ok=True)
     (out / PRETRAINED_WEIGHTS).write_bytes(data)
-    OmegaConf.save(run_config(run_dir), out / CONFIG_FILE)
+    config = run_config(run_dir)
+    OmegaConf.save(config, out / CONFIG_FILE)
     metrics = Run(run_dir).metrics()
     manifest = {"name": name, "sha256": hashlib.sha256(data).hexdigest(), "source_run": str(run_dir),
-                "source_checkpoint": str(source), "model": run_config(run_dir).model.get("name"),
+                "source_checkpoint": str(source), "model": config.model.get("name"),
                 "metrics": {k: v for k, v in metrics.get("metrics", {}).items()  # the training's sigma was raw
                             if k.startswith(("val/", "test/")) and "sigma" not in k},
                 "sigma_calibration": checkpoint.get("sigma_calibration")}

@@ -35,6 +35,15 @@ def nll(residual: np.ndarray, sigma: np.ndarray, distribution: str) -> np.ndarra
     return np.log(sigma) + 0.5 * (residual / sigma) ** 2 + 0.5 * math.log(2 * math.pi)
 
 
+def coverage(error: np.ndarray, sigma: np.ndarray, distribution: str) -> dict:
+    """The NLL, the share of ``(N, 3)`` errors within 1 and 2 sigma per axis, and the calibration curve."""
+    observed = [(np.abs(error) <= interval_halfwidth(p, sigma, distribution)).mean(axis=0).tolist() for p in COVERAGES]
+    return {"nll": float(nll(error, sigma, distribution).sum(axis=1).mean()),
+            "coverage_1sigma": (np.abs(error) <= sigma).mean(axis=0).tolist(),
+            "coverage_2sigma": (np.abs(error) <= 2 * sigma).mean(axis=0).tolist(),
+            "calibration": {"expected": COVERAGES.tolist(), "observed": observed}}
+
+
 def mad_scores(epe: np.ndarray, truth: np.ndarray, window: int) -> np.ndarray:
     """Per pair, the largest over the axes of ``|e - moving median| / (1.4826 moving MAD)``: the paper's outlier test
     as a score (it rejects a pair when the score exceeds 3), each axis ordered by its ground truth."""
@@ -72,13 +81,9 @@ def uncertainty_metrics(t_pred: np.ndarray, sigma: np.ndarray, t_true: np.ndarra
     error = t_pred - t_true
     speed = np.linalg.norm(t_true, axis=1)  # ‖t‖ = ‖v‖ Δt / d: the distance-scaled speed times the frame interval
     out: dict = {"distribution": distribution, "frame": "camera 2 (the axes of t)",
-                 "nll": float(nll(error, sigma, distribution).sum(axis=1).mean()),
-                 "sigma_mean": sigma.mean(axis=0).tolist(), "error_rms": np.sqrt(np.mean(error**2, axis=0)).tolist()}
-    for n in (1, 2):
-        out[f"coverage_{n}sigma"] = (np.abs(error) <= n * sigma).mean(axis=0).tolist()
+                 "sigma_mean": sigma.mean(axis=0).tolist(), "error_rms": np.sqrt(np.mean(error**2, axis=0)).tolist(),
+                 **coverage(error, sigma, distribution)}
     out["coverage_expected_gaussian"] = [0.6827, 0.9545]
-    observed = [(np.abs(error) <= interval_halfwidth(p, sigma, distribution)).mean(axis=0).tolist() for p in COVERAGES]
-    out["calibration"] = {"expected": COVERAGES.tolist(), "observed": observed}
     out["corr_sigma_abs_error"] = {m: [correlation(sigma[:, k], np.abs(error[:, k]), m) for k in range(3)]
                                    for m in ("pearson", "spearman")}
     norm = np.linalg.norm(sigma, axis=1)
@@ -126,4 +131,4 @@ def plot_calibration(path: Path, metrics: dict, title: str) -> Path:
     return path
 
 
-__all__ = ["interval_halfwidth", "mad_scores", "nll", "plot_calibration", "uncertainty_metrics"]
+__all__ = ["coverage", "interval_halfwidth", "mad_scores", "nll", "plot_calibration", "uncertainty_metrics"]
