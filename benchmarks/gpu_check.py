@@ -4,7 +4,8 @@ On whatever CUDA device it finds, for the rows of the paper's GPU experiments (T
 Table III row 4 is Table II row 4 self-supervised), it prints:
 - training samples/s of the paper's step (both directions, photometric multi-stage loss, Adam) at batch 16, 64 and
   256 pairs, in float32, under bf16 autocast, and ``torch.compile``d (bf16), with the peak memory of each;
-- online generation: pairs/s of the batched torch renderer (100 renders per exposure) on the device;
+- online generation: pairs/s of ``data=online`` with the batched torch renderer (100 renders per exposure) on the
+  device;
 - batch-1 latency: eager, ONNX Runtime (its CUDA provider when installed, else it says which it used), and a
   ``torch.export`` program;
 - the projected minutes to the paper's sample count (25 epochs x 82,172 pairs x 2 directions) at the best rate.
@@ -85,11 +86,16 @@ def latency(name: str, device: str, repeats: int, workdir: Path) -> dict:
 
 
 def online_generation(device: str, pairs: int) -> float:
-    """Pairs/s of the batched torch renderer, 100 renders per exposure (``data_gen=paper``), on ``device``."""
-    from benchmarks.data_gen import timed_records
+    """Pairs/s of ``data=online`` as a training run renders them: :class:`~posenet_lab.data.online.OnlinePairs`
+    with the batched torch renderer on ``device``, 100 renders per exposure (``data_gen=paper``)."""
+    from posenet_lab.data.online import OnlinePairs
 
-    _, rate = timed_records(["renderer=torch", f"device={device}"], pairs)
-    return rate
+    online = OnlinePairs("paper", renderer="torch", device=device)
+    online[10_000]  # warm-up: textures, first kernels
+    start = time.perf_counter()
+    for index in range(pairs):
+        online[index]
+    return pairs / (time.perf_counter() - start)
 
 
 def main(argv: list[str] | None = None) -> dict:

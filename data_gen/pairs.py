@@ -8,10 +8,12 @@ index, never by the number of workers), so the same command writes the same byte
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import cv2
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 
 from . import kinematics, render, store
 from .config import SPLIT_STREAM, intrinsics_of
@@ -53,6 +55,16 @@ class ChunkResult:
         }
 
 
+def plain_settings(node) -> SimpleNamespace:
+    """A config node as nested namespaces of plain Python values, read with the same attribute paths. The render
+    loop reads the preset thousands of times per chunk; an OmegaConf attribute costs tens of microseconds."""
+    def convert(value):
+        if isinstance(value, dict):
+            return SimpleNamespace(**{key: convert(item) for key, item in value.items()})
+        return [convert(item) for item in value] if isinstance(value, list) else value
+    return convert(OmegaConf.to_container(node, resolve=True))
+
+
 def mean_gradient(image: np.ndarray) -> float:
     """Mean Sobel gradient magnitude in grey levels per pixel."""
     img = image.astype(np.float32)
@@ -73,15 +85,16 @@ class PairGenerator:
     def __init__(self, cfg, textures=None):
         """``textures``: an already built texture source (saves re-scanning a folder); built from ``cfg`` if None."""
         self.cfg = cfg
-        self.preset = cfg.data_gen
-        self.intrinsics = intrinsics_of(self.preset)
+        self.preset = plain_settings(cfg.data_gen)
+        self.intrinsics = intrinsics_of(cfg.data_gen)
         self.K = self.intrinsics.matrix().numpy()
         self.height, self.width = self.intrinsics.height, self.intrinsics.width
         self.stream = SPLIT_STREAM[cfg.split]
+        self.renderer, self.device, self.seed = str(cfg.renderer), str(cfg.device), int(cfg.seed)
         self.textures = textures if textures is not None else build_texture_source(cfg.textures, int(cfg.seed))
 
     def seed_key(self, index: int, attempt: int) -> np.ndarray:
-        return np.array([int(self.cfg.seed), self.stream, index, attempt], dtype=np.int64)
+        return np.array([self.seed, self.stream, index, attempt], dtype=np.int64)
 
     def generate(self, indices) -> ChunkResult:
         result = ChunkResult(records=[])
@@ -143,8 +156,8 @@ class PairGenerator:
                 disp = render.max_displacement_px(tex_H_img[0], tex_H_img[-1], self.height, self.width)
                 keep = render_step_subset(len(steps), disp, float(preset.blur.max_render_spacing_px))
                 tex_H_img = tex_H_img[keep]
-            if self.cfg.renderer == "torch":
-                blurry = render.render_torch(image, tex_H_img, self.height, self.width, str(self.cfg.device))
+            if self.renderer == "torch":
+                blurry = render.render_torch(image, tex_H_img, self.height, self.width, self.device)
             else:
                 blurry = render.render_cv2(image, tex_H_img, self.height, self.width)
             images.append(render.to_uint8(blurry))

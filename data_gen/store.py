@@ -215,7 +215,8 @@ def create_or_resume(
     try:
         group = zarr.open_group(str(root), mode="a")  # "w" would empty the whole folder
         height, width = image_hw
-        compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+        # zstd level 1: level 3 packs these noisy grey images no smaller (ratio 1.54 either way) and takes 1.6x longer
+        compressor = BloscCodec(cname="zstd", clevel=1, shuffle="bitshuffle")
         for name in ("img1", "img2"):
             group.create_array(
                 name, shape=(num_pairs, height, width), chunks=(chunk_size, height, width), dtype="uint8",

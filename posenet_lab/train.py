@@ -63,21 +63,27 @@ def check_image_size(data_hw, net, where: str) -> None:
 def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
     """The LightningModule from the config's ``loss``, ``optimizer`` and ``scheduler`` groups; a setting that
     cannot work raises :class:`ConfigError` naming it."""
-    scheduler, interval = None, "epoch"
+    scheduler, interval, run_length = None, "epoch", None
     try:
         loss = instantiate(cfg.loss)
         settings = OmegaConf.to_container(cfg.optimizer, resolve=True)
         warmup_steps = settings.pop("warmup_steps", 0)
         if not isinstance(warmup_steps, int) or warmup_steps < 0:
             raise ConfigError(f"optimizer.warmup_steps={warmup_steps!r} must be a whole number >= 0")
+        lr_scaling = (settings.pop("lr_scaling", "none"), settings.pop("reference_batch_size", 16))
         optimizer = instantiate(settings)
         if cfg.get("scheduler") is not None:
             settings = OmegaConf.to_container(cfg.scheduler, resolve=True)
             interval = settings.pop("interval", "epoch")
+            run_length = settings.pop("run_length", None)
+            if run_length is not None and (not isinstance(run_length, str) or run_length in settings):
+                raise ConfigError(f"scheduler.run_length={run_length!r} must name the scheduler's length argument "
+                                  f"(e.g. T_max), which the run then fills: drop scheduler.{run_length} itself")
             scheduler = instantiate(settings)
         return PoseNetModule(
             net, loss=loss, optimizer=optimizer, scheduler=scheduler, scheduler_interval=interval,
-            warmup_steps=warmup_steps, bidirectional=bool(cfg.bidirectional),
+            scheduler_run_length=run_length, warmup_steps=warmup_steps, lr_scaling=lr_scaling,
+            bidirectional=bool(cfg.bidirectional),
             figure_every_n_epochs=int(cfg.figure_every_n_epochs), figure_dir=str(figure_dir),
         )
     except InstantiationException as error:

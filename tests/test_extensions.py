@@ -199,7 +199,45 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
     assert moves == pytest.approx([0.01 / 4, 0.01 * 2 / 4, 0.01], rel=1e-3)
 
 
+def _configured_for(module, batch_size: int, world_size: int = 1, accumulate: int = 1, **trainer):
+    """``configure_optimizers`` as Lightning calls it: with a trainer that knows the data and the run's length."""
+    from types import SimpleNamespace
+
+    module.trainer = SimpleNamespace(datamodule=SimpleNamespace(batch_size=batch_size), world_size=world_size,
+                                     accumulate_grad_batches=accumulate, **trainer)
+    return module.configure_optimizers()
+
+
+def test_a_run_length_schedule_spans_the_run_at_any_batch(tmp_path, tiny_data):
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "scheduler=cosine_steps")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    for steps in (40, 625):  # what Lightning estimates from the data, the batch and max_epochs (or max_steps)
+        scheduler = _configured_for(module, 16, estimated_stepping_batches=steps)["lr_scheduler"]
+        assert scheduler["interval"] == "step" and scheduler["scheduler"].T_max == steps
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "scheduler=cosine", "~scheduler.T_max",
+                   "+scheduler.run_length=T_max", "trainer.max_epochs=9")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    assert _configured_for(module, 16, max_epochs=9)["lr_scheduler"]["scheduler"].T_max == 9  # epochs when per epoch
+
+
+@pytest.mark.parametrize("rule,batch,world,accumulate,factor", [
+    ("none", 256, 1, 1, 1.0), ("linear", 64, 1, 1, 4.0), ("linear", 64, 2, 2, 16.0), ("sqrt", 256, 1, 1, 4.0),
+])
+def test_lr_scaling_follows_the_global_batch(tmp_path, tiny_data, rule, batch, world, accumulate, factor):
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.lr=0.001", f"optimizer.lr_scaling={rule}")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    configured = _configured_for(module, batch, world, accumulate)
+    assert configured["optimizer"].param_groups[0]["lr"] == pytest.approx(0.001 * factor)
+
+
 @pytest.mark.parametrize("override,message", [
+    ("optimizer.lr_scaling=cubic", "optimizer.lr_scaling='cubic' must be one of"),
+    ("+scheduler.run_length=T_max", "scheduler.run_length='T_max' is not an argument of the scheduler"),
+    ("scheduler=cosine_steps +scheduler.T_max=30", "scheduler.run_length='T_max' must name .*drop scheduler.T_max"),
     ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),
     ("+optimizer.momentum=0.9", "optimizer: .*momentum"),
     ("+scheduler.step_size=3", "scheduler: .*step_size.* drop it with '~scheduler.step_size'"),
@@ -208,7 +246,7 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
     ("data.augment=fog", "data.augment='fog' is unknown; expected one of \\['camera'\\]"),
 ])
 def test_bad_extension_settings_fail_before_any_work(tmp_path, override, message):
-    cfg = make_cfg(tmp_path, tmp_path / "never_generated", *short(), override)
+    cfg = make_cfg(tmp_path, tmp_path / "never_generated", *short(), *override.split())
     with pytest.raises((ConfigError, ValueError), match=message):
         train(cfg)
     assert not (tmp_path / "never_generated").exists()

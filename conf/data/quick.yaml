@@ -14,3 +14,4 @@ augment: null            # photometric augmentation on the training device: null
 augment_settings: null   # e.g. {gamma: [0.8, 1.25], noise_std: 0.01}
 skip_incomplete: false   # posenet_planar: leave out pairs missing a file (default: refuse the folder, naming it)
 cache: none              # none (loader workers read storage) | device: every split as uint8 tensors on the training device
+online: null             # {pairs_per_epoch, renderer, device, overrides}: render the training pairs on the fly (data=online)

@@ -12,6 +12,7 @@ from .augment import build_augmentation
 from .dataset import PairDataset
 from .device_cache import CACHES, CachedBatches, DeviceCache
 from .embedded import ensure_generated
+from .online import EpochSampler, OnlinePairs
 from .sampler import ChunkShuffleSampler
 
 SPLITS = ("train", "val", "test")
@@ -35,6 +36,9 @@ class PairDataModule(L.LightningDataModule):
         skip_incomplete: PoseNet_Planar pairs missing a file are left out instead of refusing the folder.
         cache: ``none`` (read from storage by loader workers) or ``device``: every split held as uint8 tensors on
             the training device and batched there (:mod:`posenet_lab.data.device_cache`; the same batches).
+        online: ``None``, or ``{pairs_per_epoch, renderer, device, overrides}``: the training pairs are rendered
+            on the fly from the ``generate`` preset (:mod:`posenet_lab.data.online`), new every epoch; only
+            ``val`` and ``test`` are generated into ``root`` (the first epoch's pairs are the stored train split's).
     """
 
     def __init__(
@@ -53,6 +57,7 @@ class PairDataModule(L.LightningDataModule):
         augment_settings: dict | None = None,
         skip_incomplete: bool = False,
         cache: str = "none",
+        online: dict | None = None,
     ) -> None:
         super().__init__()
         if cache not in CACHES:
@@ -71,6 +76,9 @@ class PairDataModule(L.LightningDataModule):
         self.skip_incomplete = bool(skip_incomplete)
         self.cache = cache
         self.caches: dict[str, DeviceCache] = {}
+        self.online = dict(online) if online else None
+        self.online_pairs = None if self.online is None else OnlinePairs.from_settings(
+            self.online, generate, cache, self.num_workers, self.seed, target, self.num_pairs.get("train"))
 
     def split_root(self, split: str) -> Path:
         return self.root / split
@@ -80,6 +88,8 @@ class PairDataModule(L.LightningDataModule):
             return
         for split in SPLITS:
             path = self.split_root(split)
+            if split == "train" and self.online is not None:
+                continue  # rendered on the fly
             if self.generate is not None:
                 ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
                                  self.num_pairs.get(split))
@@ -93,7 +103,9 @@ class PairDataModule(L.LightningDataModule):
     def setup(self, stage: str | None = None) -> None:
         wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
         for split in wanted.get(stage, SPLITS) if stage else SPLITS:
-            if split not in self.datasets:
+            if split == "train" and self.online is not None:
+                self.datasets[split] = self.online_pairs
+            elif split not in self.datasets:
                 self.datasets[split] = PairDataset(self.split_root(split), self.format, self.target,
                                                    self.skip_incomplete)
 
@@ -103,6 +115,10 @@ class PairDataModule(L.LightningDataModule):
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader | CachedBatches:
         dataset = self.datasets[split]
+        if split == "train" and self.online is not None:
+            return DataLoader(dataset, batch_size=self.batch_size, sampler=EpochSampler(len(dataset)),
+                              num_workers=self.num_workers, pin_memory=self.pin_memory,
+                              persistent_workers=self.num_workers > 0, drop_last=len(dataset) >= self.batch_size)
         if self.cache == "device":
             trainer = self.trainer
             device = trainer.strategy.root_device if trainer is not None else "cpu"

@@ -8,6 +8,7 @@ network output it trains and whether it needs the warped images; the network say
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +28,9 @@ log = logging.getLogger(__name__)
 
 OptimizerFactory = Callable[..., torch.optim.Optimizer]
 SchedulerFactory = Callable[[torch.optim.Optimizer], object]
+# optimizer.lr_scaling: the learning rate's factor for a global batch `ratio` times the reference batch.
+LR_SCALING: dict[str, Callable[[float], float]] = {"none": lambda ratio: 1.0, "linear": lambda ratio: ratio,
+                                                   "sqrt": math.sqrt}
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -51,6 +55,13 @@ class PoseNetModule(L.LightningModule):
         optimizer: ``params -> Optimizer`` (``conf/optimizer``, ``_partial_: true``).
         scheduler: ``optimizer -> LR scheduler`` (``conf/scheduler``, ``_partial_: true``) or ``None``.
         scheduler_interval: ``epoch`` or ``step``: when the scheduler steps.
+        scheduler_run_length: the name of the scheduler's length argument (``T_max``, ``total_iters``, ...) to fill
+            with the run's length in scheduler intervals (optimizer steps, or epochs), once the trainer knows it;
+            ``None``: the config gives the length. So a schedule spans the run at any batch size or data size.
+        warmup_steps: linear warm-up of the learning rate over the first optimizer steps.
+        lr_scaling: ``(rule, reference_batch_size)``: the optimizer's ``lr`` is for a global batch (batch size x
+            processes x accumulated batches) of ``reference_batch_size``; at another global batch it is scaled by
+            the ratio (``linear``, Goyal et al. 2017), its square root (``sqrt``, Krizhevsky 2014) or not (``none``).
         bidirectional: train on every pair in both directions (the paper's augmentation).
         figure_every_n_epochs: save (and log) a pair with its errors before and after warping every n epochs.
         figure_dir: where the figures go (``RUN_DIR/figures``).
@@ -63,7 +74,9 @@ class PoseNetModule(L.LightningModule):
         optimizer: OptimizerFactory,
         scheduler: SchedulerFactory | None = None,
         scheduler_interval: str = "epoch",
+        scheduler_run_length: str | None = None,
         warmup_steps: int = 0,
+        lr_scaling: tuple[str, int] = ("none", 16),
         bidirectional: bool = True,
         figure_every_n_epochs: int = 5,
         figure_dir: str | None = None,
@@ -76,7 +89,12 @@ class PoseNetModule(L.LightningModule):
             raise ValueError(f"scheduler.interval={scheduler_interval!r} must be epoch or step")
         self.optimizer_factory, self.scheduler_factory = optimizer, scheduler
         self.scheduler_interval = scheduler_interval
+        self.scheduler_run_length = scheduler_run_length
         self.warmup_steps = int(warmup_steps)  # optimizer.warmup_steps, checked by train.build_module
+        self.lr_scaling = (str(lr_scaling[0]), int(lr_scaling[1]))
+        if self.lr_scaling[0] not in LR_SCALING or self.lr_scaling[1] < 1:
+            raise ValueError(f"optimizer.lr_scaling={self.lr_scaling[0]!r} must be one of {sorted(LR_SCALING)} and "
+                             f"optimizer.reference_batch_size={self.lr_scaling[1]!r} at least 1")
         self._check_optimizer()
         self.bidirectional = bidirectional
         self.figure_every_n_epochs = int(figure_every_n_epochs)
@@ -93,8 +111,14 @@ class PoseNetModule(L.LightningModule):
             raise ValueError(f"optimizer: {error}{_leftover_hint('optimizer', error)}") from None
         if self.scheduler_factory is not None:
             try:
-                self.scheduler_factory(optimizer)
-            except (TypeError, ValueError) as error:
+                self.scheduler_factory(optimizer, **self._run_length(probe_length=1))
+            except TypeError as error:
+                if self.scheduler_run_length is not None and f"'{self.scheduler_run_length}'" in str(error):
+                    raise ValueError(f"scheduler.run_length={self.scheduler_run_length!r} is not an argument of the "
+                                     f"scheduler ({error}); name its length argument (e.g. T_max, total_iters)"
+                                     ) from None
+                raise ValueError(f"scheduler: {error}{_leftover_hint('scheduler', error)}") from None
+            except ValueError as error:
                 raise ValueError(f"scheduler: {error}{_leftover_hint('scheduler', error)}") from None
 
     # ----------------------------------------------------------------------------------------------------------
@@ -192,12 +216,47 @@ class PoseNetModule(L.LightningModule):
                 logger.log_image("val/pair_errors", [panel], step=self.global_step,
                                  caption=["image 1 | image 2 warped | error derotated | error after"])
 
+    def scaled_lr(self, global_batch: int) -> dict:
+        """``{"lr": ...}`` for a global batch of ``global_batch`` under ``lr_scaling`` (``{}``: the configured lr)."""
+        rule, reference = self.lr_scaling
+        if rule == "none":
+            return {}
+        base = getattr(self.optimizer_factory, "keywords", {}).get("lr")
+        if base is None:
+            raise ValueError(f"optimizer.lr_scaling={rule!r} needs optimizer.lr to scale")
+        return {"lr": float(base) * LR_SCALING[rule](global_batch / reference)}
+
+    def global_batch(self) -> int:
+        """Pairs per optimizer step over all processes (before ``bidirectional`` doubles them)."""
+        trainer = self.trainer
+        return trainer.datamodule.batch_size * trainer.world_size * trainer.accumulate_grad_batches
+
     def configure_optimizers(self):
-        optimizer = self.optimizer_factory(self.parameters())
+        lr = self.scaled_lr(self.global_batch()) if self.lr_scaling[0] != "none" else {}
+        if lr:
+            log.info("optimizer.lr_scaling=%s: lr %.3g for a global batch of %d (optimizer.lr %.3g is for %d)",
+                     self.lr_scaling[0], lr["lr"], self.global_batch(), self.optimizer_factory.keywords["lr"],
+                     self.lr_scaling[1])
+        optimizer = self.optimizer_factory(self.parameters(), **lr)
         if self.scheduler_factory is None:
             return optimizer
-        scheduler = self.scheduler_factory(optimizer)
+        scheduler = self.scheduler_factory(optimizer, **self._run_length())
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": scheduler, "interval": self.scheduler_interval}}
+
+    def _run_length(self, probe_length: int | None = None) -> dict:
+        """``{scheduler_run_length: the run's length}`` in the scheduler's interval (``{}`` if not asked for)."""
+        if self.scheduler_run_length is None:
+            return {}
+        if probe_length is not None:
+            length = probe_length
+        elif self.scheduler_interval == "step":
+            length = self.trainer.estimated_stepping_batches  # max_steps, or the epochs' optimizer steps
+        else:
+            length = self.trainer.max_epochs
+        if length is None or length == float("inf") or length < 1:
+            raise ValueError(f"scheduler.run_length={self.scheduler_run_length!r} needs a run of known length "
+                             f"(trainer.max_epochs or trainer.max_steps), got {length!r}")
+        return {self.scheduler_run_length: int(length)}
 
     def warmup_factor(self, step: int) -> float:
         """The share of the scheduled learning rate that optimizer step ``step`` (from 0) uses: a linear ramp

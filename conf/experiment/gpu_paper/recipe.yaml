@@ -1,0 +1,21 @@
+# @package _global_
+# What every gpu_paper/<row> adds to its paper/<row>: the paper's sample count (25 epochs of 82,172 pairs, both
+# directions; the paper's halving after epochs 5, 10, 15 and 20, which counts samples, not steps) on one GPU, in
+# fewer, larger steps. Not a run of its own: choose a row, e.g. experiment=gpu_paper/table2_row6.
+#   - batch 256 (16x the paper's) with the learning rate scaled by the square root of the batch ratio (2e-4 -> 8e-4)
+#     and ramped up over the first epoch's 320 steps;
+#   - the stored set held on the GPU as uint8 (data.cache=device: about 12 GB for 82k pairs), no loader workers;
+#   - bf16 autocast for the convolutions (the geometry stays float32).
+# Unmeasured: no GPU was lent to the session that wrote it (issue 14); `make gpu-check` prints the rates to expect.
+data:
+  batch_size: 256
+  cache: device
+  num_workers: 0
+optimizer:
+  lr_scaling: sqrt
+  reference_batch_size: 16
+  warmup_steps: 320
+trainer:
+  accelerator: gpu
+  precision: bf16-mixed
+  log_every_n_steps: 50
