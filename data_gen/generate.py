@@ -28,6 +28,10 @@ from .textures import build_texture_source
 
 log = logging.getLogger(__name__)
 
+# With workers=null (every core), fewer pending pairs than this are generated in this process: a spawned worker
+# takes about 5 s to start (imports, textures), which one process spends on about 170 pairs of data_gen=paper.
+IN_PROCESS_BELOW_PAIRS = 256
+
 
 def kill_run() -> None:
     """Fault injection (``kill_after_chunks``): SIGKILL the worker processes, then this process. Nothing runs
@@ -59,6 +63,8 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, con
     work = [range(c * chunk_size, min((c + 1) * chunk_size, num_pairs)) for c in chunks]
     todo = sum(len(w) for w in work)
     workers = min(int(cfg.workers or os.cpu_count() or 1), max(1, len(work)))
+    if cfg.workers is None and todo < IN_PROCESS_BELOW_PAIRS:
+        workers = 1  # starting worker processes (about 5 s) would cost more than it saves
 
     start_time = time.perf_counter()
     bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)

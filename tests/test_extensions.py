@@ -79,7 +79,8 @@ def batch_and_output(stages: int = 3, batch: int = 2, hw=(32, 48)) -> tuple[Trai
     return TrainingBatch(img1, img1.clone(), homo8, without_prior(homo8)), out
 
 
-@pytest.mark.parametrize("name", ["supervised", "photometric", "photometric_ssim", "tilt", "supervised_endpoint"])
+@pytest.mark.parametrize("name", ["supervised", "photometric", "photometric_ssim", "tilt", "supervised_endpoint",
+                                  "supervised_tails"])
 def test_every_loss_config_builds_a_loss(name):
     loss = instantiate(compose("train", [f"loss={name}"]).loss)
     assert isinstance(loss, Loss)
@@ -89,6 +90,21 @@ def test_every_loss_config_builds_a_loss(name):
     result = loss(data, out)
     assert result.total.ndim == 0 and result.total > 0
     assert set(result.logs) == {f"loss_block{k + 1}" for k in range(len(net.blocks))}
+
+
+def test_the_quadratic_tail_takes_over_beyond_the_crossover():
+    from posenet_lab.losses.supervised_tails import SupervisedTailsLoss
+
+    homo8 = torch.zeros(3, 8)
+    errors = torch.tensor([[0.01, 0.0, 0.0], [0.05, 0.0, 0.0], [-0.4, 0.0, 0.0]], requires_grad=True)
+    batch = TrainingBatch(torch.zeros(3, 1, 4, 4), torch.zeros(3, 1, 4, 4), homo8, without_prior(homo8))
+    loss = SupervisedTailsLoss(crossover=0.05, weights="endpoint")
+    loss(batch, CascadeOutput(t_cam2=[errors])).total.backward()
+    # per component: d/de [sqrt(e^2 + eps^2) + e^2 / (2 c)] = sign(e) + e / c, over the mean of 9 components
+    expected = torch.tensor([1 + 0.01 / 0.05, 1 + 1.0, -(1 + 0.4 / 0.05)]) / 9
+    torch.testing.assert_close(errors.grad[:, 0], expected, rtol=1e-4, atol=1e-6)
+    with pytest.raises(ValueError, match="loss.crossover must be > 0"):
+        SupervisedTailsLoss(crossover=0)
 
 
 def test_stage_weights_give_the_total():
@@ -197,6 +213,25 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
         moves.append(float((before - weight.detach()).mean()))
         assert optimizer.param_groups[0]["lr"] == 0.01  # the scheduled rate is restored after each step
     assert moves == pytest.approx([0.01 / 4, 0.01 * 2 / 4, 0.01], rel=1e-3)
+
+
+def test_validation_metrics_are_float32_under_bf16_autocast(tmp_path, tiny_data):
+    from posenet_lab.data import PairDataset
+    from posenet_lab.metrics import epe_world
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table2_row6")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures").eval()
+    dataset = PairDataset(tiny_data / "val")
+    batch = torch.utils.data.default_collate([dataset[i] for i in range(4)])
+    data = PoseNetModule.training_batch(batch)
+    with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):  # as trainer.precision=bf16-mixed runs it
+        module._evaluate(batch, 1, "val")
+        out = module.run_net(data, True)
+    with torch.no_grad():
+        expected = epe_world(out.final("t").float(), data.homo8_true)
+    got = module.output_metrics["t"].rows["epe"][0]
+    torch.testing.assert_close(got, expected, rtol=1e-6, atol=1e-7)  # bf16 matmuls would round them to ~1e-3
 
 
 def _configured_for(module, batch_size: int, world_size: int = 1, accumulate: int = 1, **trainer):

@@ -2,18 +2,18 @@
 # cpu_reference's quality in half its time on 2 cores (issue 14): the same network, labels and validation set (the
 # val split is generated from the same seed and size, so it is the same 2,000 pairs), with a recipe set for time to
 # quality (README, "Training and evaluation"):
-#   - 18,000 training pairs for 5 epochs (cpu_reference: 20,000 for 10): generating a pair costs about what one
+#   - 18,000 training pairs for 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs about what one
 #     training step on it does, and at 10,000 pairs the largest errors grew again after epoch 6 (over-fitting);
-#   - a squared error (loss.alpha=1; the paper's Charbonnier is alpha 0.5, an L1): val/epe is a mean of RMSEs, and
-#     1 % of its pairs (gratings and bricks: periodic textures, whose motion is ambiguous) make three quarters of
-#     its sum of squares. A squared loss fits the conditional mean, an L1 loss one mode; for a metric of squares
-#     the mean is what scores;
+#   - loss=supervised_tails: the paper's Charbonnier (a smooth L1) for errors below 0.05 and a squared error beyond.
+#     val/epe is a mean of RMSEs, and 1 % of its pairs (gratings and bricks: periodic textures, whose motion is
+#     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
+#     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors;
 #   - lr 1e-3 (cpu_reference: 5e-4) ramped up over 250 steps and annealed by a cosine per step over the run;
 #   - bf16 autocast for the convolutions (1.28x faster steps on this CPU; the geometry stays float32).
 defaults:
   - override /data: paper
   - override /model: table2_row6
-  - override /loss: supervised
+  - override /loss: supervised_tails
   - override /scheduler: cosine_steps
   - override /callbacks: no_progress
 
@@ -23,14 +23,12 @@ data:
   target: mid
   num_workers: 1
   num_pairs: {train: 18000, val: 2000, test: 2000}
-loss:
-  alpha: 1.0
 optimizer:
   lr: 1.0e-3
   warmup_steps: 250
 trainer:
-  max_epochs: 5
+  max_epochs: 6
   precision: bf16-mixed
   enable_progress_bar: false
   log_every_n_steps: 50
-figure_every_n_epochs: 5
+figure_every_n_epochs: 6

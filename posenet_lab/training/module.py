@@ -20,6 +20,7 @@ from torch import Tensor, nn
 from posenet_lab.geometry import both_directions, without_prior
 from posenet_lab.losses import Loss, TrainingBatch
 from posenet_lab.models import CascadeOutput
+from posenet_lab.models.cascade_io import full_precision
 
 from .figures import save_panel
 from .validation import metrics_for
@@ -157,8 +158,9 @@ class PoseNetModule(L.LightningModule):
     def _evaluate(self, batch: dict, batch_idx: int, stage: str) -> None:
         data = self.training_batch(batch)
         out = self.run_net(data, self._validation_warps)
-        for metric in self.output_metrics.values():
-            metric.update(data, out)
+        with full_precision(data.img1):  # under bf16 autocast the metrics' matmuls would round errors to ~1e-3
+            for metric in self.output_metrics.values():
+                metric.update(data, out)
         if stage == "val" and batch_idx == 0 and self._figure_due():
             for metric in self.output_metrics.values():
                 panel = metric.figure(data, out)

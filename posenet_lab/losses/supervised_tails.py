@@ -1,0 +1,39 @@
+"""Supervised, with a quadratic tail: the Charbonnier of each stage's translation error plus a squared term that
+takes over from it for large errors.
+
+The paper's Charbonnier (alpha 0.5) is a smooth L1: it fits the median of what the pair allows and refines small
+errors well. On pairs whose motion is ambiguous (periodic textures: gratings, bricks) an L1 fit picks one mode and
+is far off when it is the wrong one; those 1 % of pairs make most of an RMSE (``val/epe``). A squared error fits the
+mean there instead, which is what a metric of squares scores, but alone it also weighs small errors by their size
+and leaves them unrefined (4x the median error after the same training, measured). This loss keeps the L1 below
+``crossover`` and the square beyond: ``charbonnier(e) + e^2 / (2 crossover)``, whose two gradients are equal at
+``|e| = crossover``.
+"""
+
+from __future__ import annotations
+
+from torch import Tensor
+
+from posenet_lab.geometry import homo8_translation
+from posenet_lab.models import CascadeOutput
+
+from .base import TrainingBatch
+from .charbonnier import charbonnier
+from .supervised import SupervisedLoss
+
+
+class SupervisedTailsLoss(SupervisedLoss):
+    """:class:`SupervisedLoss` plus ``e^2 / (2 crossover)`` per component of each stage's translation error."""
+
+    name = "supervised_tails"
+
+    def __init__(self, crossover: float = 0.05, **settings) -> None:
+        super().__init__(**settings)
+        if not float(crossover) > 0:
+            raise ValueError(f"loss.crossover must be > 0 (distance-scaled translation), got {crossover}")
+        self.crossover = float(crossover)
+
+    def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
+        t_true = homo8_translation(batch.homo8_true)
+        return [(charbonnier(t - t_true, self.alpha, self.epsilon) + (t - t_true).square() / (2 * self.crossover))
+                .mean() for t in out.t_cam2]
