@@ -271,6 +271,7 @@ def test_lr_scaling_follows_the_global_batch(tmp_path, tiny_data, rule, batch, w
 
 @pytest.mark.parametrize("override,message", [
     ("optimizer.lr_scaling=cubic", "optimizer.lr_scaling='cubic' must be one of"),
+    ("optimizer.lr_scaling=sqrt ~optimizer.lr", "optimizer.lr_scaling='sqrt' needs optimizer.lr to scale"),
     ("+scheduler.run_length=T_max", "scheduler.run_length='T_max' is not an argument of the scheduler"),
     ("scheduler=cosine_steps +scheduler.T_max=30", "scheduler.run_length='T_max' must name .*drop scheduler.T_max"),
     ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),

@@ -96,6 +96,8 @@ class PoseNetModule(L.LightningModule):
         if self.lr_scaling[0] not in LR_SCALING or self.lr_scaling[1] < 1:
             raise ValueError(f"optimizer.lr_scaling={self.lr_scaling[0]!r} must be one of {sorted(LR_SCALING)} and "
                              f"optimizer.reference_batch_size={self.lr_scaling[1]!r} at least 1")
+        if self.lr_scaling[0] != "none" and getattr(optimizer, "keywords", {}).get("lr") is None:
+            raise ValueError(f"optimizer.lr_scaling={self.lr_scaling[0]!r} needs optimizer.lr to scale")
         self._check_optimizer()
         self.bidirectional = bidirectional
         self.figure_every_n_epochs = int(figure_every_n_epochs)
@@ -223,10 +225,8 @@ class PoseNetModule(L.LightningModule):
         rule, reference = self.lr_scaling
         if rule == "none":
             return {}
-        base = getattr(self.optimizer_factory, "keywords", {}).get("lr")
-        if base is None:
-            raise ValueError(f"optimizer.lr_scaling={rule!r} needs optimizer.lr to scale")
-        return {"lr": float(base) * LR_SCALING[rule](global_batch / reference)}
+        base = float(self.optimizer_factory.keywords["lr"])  # present: checked at construction
+        return {"lr": base * LR_SCALING[rule](global_batch / reference)}
 
     def global_batch(self) -> int:
         """Pairs per optimizer step over all processes (before ``bidirectional`` doubles them)."""
