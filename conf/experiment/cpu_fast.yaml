@@ -1,7 +1,8 @@
 # @package _global_
-# cpu_reference's quality in half its time on 2 cores (issue 14): the same network, labels and validation set (the
-# val split is generated from the same seed and size, so it is the same 2,000 pairs), with a recipe set for time to
-# quality (README, "Training and evaluation"):
+# Towards cpu_reference's quality in half its time on 2 cores (issue 14), not there yet: val EPE 0.0193 in 30.8 min
+# in all (cpu_reference: 0.0177 in 69 min), with median errors twice cpu_reference's (README, "Training and
+# evaluation"). The same network, labels and validation set (the val split is generated from the same seed and size,
+# so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 18,000 training pairs for 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs about what one
 #     training step on it does, and at 10,000 pairs the largest errors grew again after epoch 6 (over-fitting);
 #   - loss=supervised_tails: the paper's Charbonnier (a smooth L1) for errors below 0.05 and a squared error beyond.
