@@ -76,9 +76,8 @@ class PairDataModule(L.LightningDataModule):
         self.skip_incomplete = bool(skip_incomplete)
         self.cache = cache
         self.caches: dict[str, DeviceCache] = {}
-        self.online = dict(online) if online else None
-        self.online_pairs = None if self.online is None else OnlinePairs.from_settings(
-            self.online, generate, cache, self.num_workers, self.seed, target, self.num_pairs.get("train"))
+        self.online_pairs = None if not online else OnlinePairs.from_settings(
+            dict(online), generate, cache, self.num_workers, self.seed, target, self.num_pairs.get("train"))
 
     def split_root(self, split: str) -> Path:
         return self.root / split
@@ -88,7 +87,7 @@ class PairDataModule(L.LightningDataModule):
             return
         for split in SPLITS:
             path = self.split_root(split)
-            if split == "train" and self.online is not None:
+            if split == "train" and self.online_pairs is not None:
                 continue  # rendered on the fly
             if self.generate is not None:
                 ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
@@ -103,7 +102,7 @@ class PairDataModule(L.LightningDataModule):
     def setup(self, stage: str | None = None) -> None:
         wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
         for split in wanted.get(stage, SPLITS) if stage else SPLITS:
-            if split == "train" and self.online is not None:
+            if split == "train" and self.online_pairs is not None:
                 self.datasets[split] = self.online_pairs
             elif split not in self.datasets:
                 self.datasets[split] = PairDataset(self.split_root(split), self.format, self.target,
@@ -115,7 +114,7 @@ class PairDataModule(L.LightningDataModule):
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader | CachedBatches:
         dataset = self.datasets[split]
-        if split == "train" and self.online is not None:
+        if split == "train" and self.online_pairs is not None:
             return DataLoader(dataset, batch_size=self.batch_size, sampler=EpochSampler(len(dataset)),
                               num_workers=self.num_workers, pin_memory=self.pin_memory,
                               persistent_workers=self.num_workers > 0, drop_last=len(dataset) >= self.batch_size)

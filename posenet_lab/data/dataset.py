@@ -55,12 +55,17 @@ class PairDataset(Dataset):
         return tuple(column[offset] for column in self._chunk[1])
 
     def __getitem__(self, index: int) -> dict:
-        img1, img2, poses = self._read(int(index))
-        poses = torch.from_numpy(np.asarray(poses, dtype=np.float64))
-        return {
-            "img1": torch.from_numpy(np.ascontiguousarray(img1)).float().div_(255.0).unsqueeze(0),
-            "img2": torch.from_numpy(np.ascontiguousarray(img2)).float().div_(255.0).unsqueeze(0),
-            "homo8": pair_homo8(poses, self.target, "12").float(),
-            "poses": poses,
-            "index": int(index),
-        }
+        return pair_item(*self._read(int(index)), self.target, int(index))
+
+
+def pair_item(img1: np.ndarray, img2: np.ndarray, poses: np.ndarray, target: str, index: int) -> dict:
+    """One pair as the loaders give it: ``img1, img2 (1, H, W)`` float32 in [0, 1] from uint8, ``homo8 (8,)`` camera 1
+    -> 2 at the ``target`` exposure, ``poses (4, 6)`` float64 and ``index``."""
+    poses = torch.from_numpy(np.asarray(poses, dtype=np.float64))
+    return {
+        "img1": torch.from_numpy(np.ascontiguousarray(img1)).float().div_(255.0).unsqueeze(0),
+        "img2": torch.from_numpy(np.ascontiguousarray(img2)).float().div_(255.0).unsqueeze(0),
+        "homo8": pair_homo8(poses, target, "12").float(),
+        "poses": poses,
+        "index": index,
+    }

@@ -16,11 +16,11 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import cv2
-import numpy as np
-import torch
 from torch.utils.data import Dataset, Sampler
 
-from posenet_lab.geometry import TARGETS, pair_homo8
+from posenet_lab.geometry import TARGETS
+
+from .dataset import pair_item
 
 RENDERERS = ("cv2", "torch")
 
@@ -90,14 +90,7 @@ class OnlinePairs(Dataset):
             cv2.setNumThreads(1)  # one render per worker process: the workers are the parallelism
             self._generator = PairGenerator(self.cfg)
         record = self._generator.generate([int(index)]).records[0]
-        poses = torch.from_numpy(np.asarray(record.poses, dtype=np.float64))
-        return {
-            "img1": torch.from_numpy(record.img1).float().div_(255.0).unsqueeze(0),
-            "img2": torch.from_numpy(record.img2).float().div_(255.0).unsqueeze(0),
-            "homo8": pair_homo8(poses, self.target, "12").float(),
-            "poses": poses,
-            "index": int(index),
-        }
+        return pair_item(record.img1, record.img2, record.poses, self.target, int(index))
 
 
 class EpochSampler(Sampler[int]):

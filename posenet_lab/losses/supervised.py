@@ -17,6 +17,10 @@ class SupervisedLoss(Loss):
     name = "supervised"
     trains = "t"
 
+    def penalty(self, error: Tensor) -> Tensor:
+        """The per-component penalty of a translation error (a subclass changes only this)."""
+        return charbonnier(error, self.alpha, self.epsilon)
+
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
         t_true = homo8_translation(batch.homo8_true)
-        return [charbonnier(t - t_true, self.alpha, self.epsilon).mean() for t in out.t_cam2]
+        return [self.penalty(t - t_true).mean() for t in out.t_cam2]

@@ -14,11 +14,6 @@ from __future__ import annotations
 
 from torch import Tensor
 
-from posenet_lab.geometry import homo8_translation
-from posenet_lab.models import CascadeOutput
-
-from .base import TrainingBatch
-from .charbonnier import charbonnier
 from .supervised import SupervisedLoss
 
 
@@ -33,7 +28,5 @@ class SupervisedTailsLoss(SupervisedLoss):
             raise ValueError(f"loss.crossover must be > 0 (distance-scaled translation), got {crossover}")
         self.crossover = float(crossover)
 
-    def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
-        t_true = homo8_translation(batch.homo8_true)
-        return [(charbonnier(t - t_true, self.alpha, self.epsilon) + (t - t_true).square() / (2 * self.crossover))
-                .mean() for t in out.t_cam2]
+    def penalty(self, error: Tensor) -> Tensor:
+        return super().penalty(error) + error.square() / (2 * self.crossover)
