@@ -1,7 +1,6 @@
 """Homography warp speed: ``python -m benchmarks.warp [--batch 32] [--repeats 20] [--device cpu]``.
 
-Ours, as the cascade calls it (``warp_by_homography`` with the destination's pixel grid built once, the
-destination -> source ``cam2_Hpix_cam1``), against kornia's ``warp_perspective`` on the same batch (float32
+Ours, as the cascade calls it (``warp_by_homography`` with the destination -> source ``cam2_Hpix_cam1``), against kornia's ``warp_perspective`` on the same batch (float32
 ``B x 1 x 224 x 320`` images, homographies of the paper's envelope). kornia takes the source -> destination
 homography, so its timing includes the batched 3x3 inverse a caller holding ``cam2_Hpix_cam1`` would need.
 
@@ -29,7 +28,6 @@ from posenet_lab.geometry import (
     Intrinsics,
     homography_from_homo8,
     inverse_3x3,
-    pixel_grid,
     pixel_homography,
     warp_by_homography,
 )
@@ -87,16 +85,15 @@ def main() -> None:
     device = torch.device(args.device)
     img2, cam2_Hpix_cam1 = inputs(args.batch, device)
     hw = (IMAGE_HEIGHT, IMAGE_WIDTH)
-    pixels = pixel_grid(*hw, dtype=torch.float32, device=device)  # the cascade's buffer, built once
 
     def ours(src: torch.Tensor, H: torch.Tensor, with_valid: bool = False) -> torch.Tensor:
-        return warp_by_homography(src, H, dst_pixels=pixels, with_valid=with_valid)[0]
+        return warp_by_homography(src, H, with_valid=with_valid)[0]
 
     def theirs(src: torch.Tensor, H: torch.Tensor) -> torch.Tensor:
         return warp_perspective(src, inverse_3x3(H), hw, mode="bilinear", padding_mode="zeros", align_corners=True)
 
     with torch.no_grad():
-        warped, valid = warp_by_homography(img2, cam2_Hpix_cam1, dst_pixels=pixels)
+        warped, valid = warp_by_homography(img2, cam2_Hpix_cam1)
         difference = ((warped - theirs(img2, cam2_Hpix_cam1)).abs() * valid).max().item()
 
     def forward(warp: Callable[..., torch.Tensor], **kwargs) -> Callable[[], None]:

@@ -43,7 +43,6 @@ from posenet_lab.geometry import (  # noqa: E402
     homography_from_homo8,
     homography_from_rtn,
     inverse_3x3,
-    pixel_grid,
     pixel_homography,
     relative_pose,
     rotation_to_euler,
@@ -118,8 +117,7 @@ def test_warp_matches_kornia_on_generic_homographies_and_other_sizes():
     assert mask.float().mean() > 0.5
     ours64, _ = warp_by_homography(src, src_H_dst, out_hw=out_hw)
     torch.testing.assert_close(ours64 * mask, kornia_warp(src, src_H_dst, out_hw) * mask, rtol=0, atol=1e-10)
-    ours32, _ = warp_by_homography(src.float(), src_H_dst.float(), out_hw=out_hw,
-                                   dst_pixels=pixel_grid(*out_hw, dtype=torch.float32))
+    ours32, _ = warp_by_homography(src.float(), src_H_dst.float(), out_hw=out_hw)
     theirs32 = kornia_warp(src.float(), src_H_dst.float(), out_hw)
     torch.testing.assert_close(ours32 * mask, theirs32 * mask, rtol=0, atol=2e-4)
 

@@ -36,53 +36,67 @@ def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
     return points.reshape(src_H_dst.shape[0], height, width, 3)
 
 
-def _grid_points(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor, Tensor]:
-    points = dst_pixels @ grid_H_dst.transpose(-1, -2)  # (B, HW, 3)
-    w = points[..., 2:]
-    # Behind the camera (w <= eps) the division by eps throws the sample far outside, where it reads zeros.
-    inv_w = w.clamp_min(eps).reciprocal()
-    return points[..., :2] * inv_w, w, inv_w
+def _grid_points(grid_H_dst: Tensor, height: int, width: int, eps: float) -> tuple[Tensor, Tensor]:
+    """``grid (B, H, W, 2)`` = ``(x, y) / w`` and ``inv_w (B, H, W, 1)`` for ``(x, y, w) = grid_H_dst @ [u, v, 1]``.
+
+    A homography's rows are affine in ``u`` and ``v``, so every pixel's ``(x, y, w)`` is a column term plus a row
+    term: one broadcast addition (a ``(B, HW, 3) @ (3, 3)`` batched product is about 7x slower on a CPU).
+    Behind the camera (``w <= eps``) the division by ``eps`` throws the sample far outside, where it reads zeros.
+    """
+    u = torch.arange(width, dtype=grid_H_dst.dtype, device=grid_H_dst.device)
+    v = torch.arange(height, dtype=grid_H_dst.dtype, device=grid_H_dst.device)
+    column_terms = (grid_H_dst[:, :, 0:1] * u).transpose(1, 2)  # (B, W, 3)
+    row_terms = (grid_H_dst[:, :, 1:2] * v + grid_H_dst[:, :, 2:3]).transpose(1, 2)  # (B, H, 3)
+    points = row_terms[:, :, None, :] + column_terms[:, None, :, :]  # (B, H, W, 3)
+    inv_w = points[..., 2:].clamp_min(eps).reciprocal()
+    return points[..., :2] * inv_w, inv_w
 
 
 class _SamplingGrid(torch.autograd.Function):
-    """The perspective division of :func:`_grid_points` with a hand-written backward.
+    """:func:`_grid_points` with a hand-written backward.
 
-    Autograd's own backward of the division makes about a dozen passes over ``(B, HW)`` tensors; this one
-    makes four and one matrix product: for ``g = (x, y) / w``, ``dL/dG_row0 = sum_p (dL/dg_x / w) p``,
-    ``dL/dG_row1 = sum_p (dL/dg_y / w) p`` and ``dL/dG_row2 = -sum_p ((dL/dg) . g / w) p``.
+    Autograd's own backward of the division makes about a dozen passes over ``(B, H, W)`` tensors; this one makes
+    three passes over ``(B, H, W)`` tensors and four sums: for ``g = (x, y) / w`` and ``D = (dL/dg_x / w, dL/dg_y / w, -(dL/dg) . g / w)``,
+    ``dL/dG_row_r = sum_p D_r(p) [u, v, 1]``, whose ``u`` and ``v`` sums are a column sum and a row sum of ``D_r``.
+    Where ``w <= eps`` the sample reads zeros and no gradient flows (``1/w`` is clamped).
     """
 
     @staticmethod
-    def forward(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
-        grid, w, _ = _grid_points(grid_H_dst, dst_pixels, eps)
-        return grid, w
+    def forward(grid_H_dst: Tensor, height: int, width: int, eps: float) -> tuple[Tensor, Tensor]:
+        return _grid_points(grid_H_dst, height, width, eps)
 
     @staticmethod
     def setup_context(ctx, inputs, output) -> None:
-        _, dst_pixels, eps = inputs
-        grid, w = output
-        ctx.save_for_backward(dst_pixels, grid, w)
-        ctx.eps = eps
+        grid, inv_w = output
+        ctx.save_for_backward(grid, inv_w)
+        ctx.mark_non_differentiable(inv_w)
+        ctx.set_materialize_grads(False)
 
     @staticmethod
-    def backward(ctx, grad_grid: Tensor, grad_w: Tensor | None):
-        dst_pixels, grid, w = ctx.saved_tensors
-        scaled = grad_grid / w.clamp_min(ctx.eps)  # (B, HW, 2)
-        along_w = -(scaled * grid).sum(dim=-1, keepdim=True)  # (B, HW, 1)
-        if grad_w is not None:
-            along_w = along_w + grad_w
-        grad_xy_rows = scaled.transpose(-1, -2) @ dst_pixels  # (B, 2, 3)
-        grad_w_row = along_w.transpose(-1, -2) @ dst_pixels  # (B, 1, 3)
-        return torch.cat([grad_xy_rows, grad_w_row], dim=-2), None, None
+    def backward(ctx, grad_grid: Tensor | None, _grad_inv_w: None):
+        if grad_grid is None:
+            return None, None, None, None
+        grid, inv_w = ctx.saved_tensors
+        scaled = grad_grid * inv_w  # (B, H, W, 2): D of the first two rows
+        minus_along_w = torch.addcmul(scaled[..., 0] * grid[..., 0], scaled[..., 1], grid[..., 1])  # (B, H, W): -D_2
+        height, width = grid.shape[1:3]
+        u = torch.arange(width, dtype=grid.dtype, device=grid.device)
+        v = torch.arange(height, dtype=grid.dtype, device=grid.device)
+        xy_by_column, xy_by_row = scaled.sum(dim=1), scaled.sum(dim=2)  # (B, W, 2), (B, H, 2)
+        w_by_column, w_by_row = minus_along_w.sum(dim=1), minus_along_w.sum(dim=2)  # (B, W), (B, H)
+        grad_xy = torch.stack([xy_by_column.transpose(1, 2) @ u, xy_by_row.transpose(1, 2) @ v,
+                               xy_by_column.sum(dim=1)], dim=-1)  # (B, 2, 3)
+        grad_w = -torch.stack([w_by_column @ u, w_by_row @ v, w_by_column.sum(dim=1)], dim=-1)  # (B, 3)
+        grad = torch.cat([grad_xy, grad_w.unsqueeze(1)], dim=1)
+        return grad, None, None, None
 
 
-def _sampling_grid(grid_H_dst: Tensor, dst_pixels: Tensor, eps: float) -> tuple[Tensor, Tensor]:
-    """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, HW, 2)``, ``w (B, HW, 1)``."""
+def _sampling_grid(grid_H_dst: Tensor, height: int, width: int, eps: float) -> tuple[Tensor, Tensor]:
+    """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, H, W, 2)``, ``inv_w (B, H, W, 1)``."""
     exporting = torch.jit.is_tracing() or torch.compiler.is_compiling()
     if torch.is_grad_enabled() and grid_H_dst.requires_grad and not exporting:
-        return _SamplingGrid.apply(grid_H_dst, dst_pixels, eps)
-    grid, w, _ = _grid_points(grid_H_dst, dst_pixels, eps)
-    return grid, w
+        return _SamplingGrid.apply(grid_H_dst, height, width, eps)
+    return _grid_points(grid_H_dst, height, width, eps)
 
 
 def warp_by_homography(
@@ -90,7 +104,6 @@ def warp_by_homography(
     src_H_dst: Tensor,
     out_hw: tuple[int, int] | None = None,
     eps: float = 1e-8,
-    dst_pixels: Tensor | None = None,
     with_valid: bool = True,
 ) -> tuple[Tensor, Tensor | None]:
     """Resample ``src`` into the destination frame: output pixel ``p`` takes ``src`` at ``src_H_dst @ p``.
@@ -102,7 +115,6 @@ def warp_by_homography(
         src: ``(B, C, H_src, W_src)`` images or feature maps (``src.expand(B, ...)`` one image for many warps).
         src_H_dst: ``(B, 3, 3)`` pixel homography from destination pixels to source pixels.
         out_hw: destination size ``(H, W)``; defaults to the source size.
-        dst_pixels: ``pixel_grid(H, W)`` of the destination, when the caller keeps one (saves rebuilding it).
         with_valid: compute the validity mask (``None`` is returned in its place otherwise).
 
     Returns:
@@ -117,8 +129,6 @@ def warp_by_homography(
     height, width = out_hw if out_hw is not None else (height_src, width_src)
     if not torch.jit.is_tracing():  # sizes are tensors in a TorchScript trace
         torch._check(src.shape[0] == src_H_dst.shape[0], lambda: "src and src_H_dst must have the same batch size")
-    if dst_pixels is None:
-        dst_pixels = pixel_grid(height, width, dtype=src.dtype, device=src.device)
     # Fold grid_sample's normalisation (column u -> 2 u / (W - 1) - 1) into the homography: one batched product
     # gives the sampling grid up to the perspective division.
     to_grid = torch.tensor(
@@ -127,13 +137,14 @@ def warp_by_homography(
         device=src.device,
     )
     grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
-    grid, w = _sampling_grid(grid_H_dst, dst_pixels.to(src.dtype), eps)
-    grid = grid.reshape(src.shape[0], height, width, 2)
+    grid, inv_w = _sampling_grid(grid_H_dst, height, width, eps)
     warped = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
     if not with_valid:
         return warped, None
     with torch.no_grad():
-        inside = (grid.abs().amax(dim=-1) <= 1.0) & (w.reshape(src.shape[0], height, width) > eps)
+        # in front of the camera (w > eps, i.e. 1/w < 1/eps) and inside the source image
+        behind = torch.tensor(eps, dtype=inv_w.dtype, device=inv_w.device).reciprocal()  # 1/w where w <= eps
+        inside = (grid.abs().amax(dim=-1) <= 1.0) & (inv_w[..., 0] < behind)
     return warped, inside.unsqueeze(1).to(src.dtype)
 
 

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from torch import nn
+import contextlib
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
 
 from .errors import ModelConfigError
 
@@ -20,6 +25,69 @@ def activation(name: str) -> nn.Module:
     raise ModelConfigError(f"unknown activation {name!r}; expected one of {ACTIVATIONS}")
 
 
+# A strided convolution of at most this many input channels times stride² trains through space-to-depth (below).
+SPACE_TO_DEPTH_MAX_CHANNELS = 32
+_space_to_depth = {"enabled": True}
+
+
+@contextlib.contextmanager
+def space_to_depth_training(enabled: bool):
+    """Turn the space-to-depth training pass of :class:`Conv2d` on or off (benchmarks compare the two)."""
+    before = _space_to_depth["enabled"]
+    _space_to_depth["enabled"] = bool(enabled)
+    try:
+        yield
+    finally:
+        _space_to_depth["enabled"] = before
+
+
+def space_to_depth_conv2d(x: Tensor, weight: Tensor, bias: Tensor | None, stride: int, padding: int) -> Tensor:
+    """``F.conv2d(x, weight, bias, stride, padding)`` computed as a stride-1 convolution of the space-to-depth
+    rearranged input.
+
+    With ``k' = stride * ceil(k / stride)``, the kernel zero-padded to ``k' x k'`` and the padded input cut into
+    ``stride x stride`` cells (``pixel_unshuffle``), output pixel ``(i, j)`` is a ``k'/stride`` square convolution of
+    ``C * stride²`` channels at ``(i, j)``: the same sums, in another order. Its backward passes are ordinary
+    convolutions of many channels, which oneDNN runs 2-3x faster than the weight gradient of a strided
+    convolution of one or two channels (the first layer on full-resolution images).
+    """
+    out_ch, in_ch, k, _ = weight.shape
+    cells = math.ceil(k / stride)
+    height, width = x.shape[-2:]
+    out_h = (height + 2 * padding - k) // stride + 1
+    out_w = (width + 2 * padding - k) // stride + 1
+    rows, cols = (out_h - 1 + cells) * stride, (out_w - 1 + cells) * stride  # the padded input's cells
+    x = F.pad(x, (padding, cols - width - padding, padding, rows - height - padding))
+    padded = F.pad(weight, (0, cells * stride - k, 0, cells * stride - k))
+    # weight[o, c, a * stride + di, b * stride + dj] -> cell weight[o, (c, di, dj), a, b], pixel_unshuffle's order
+    cell_weight = padded.view(out_ch, in_ch, cells, stride, cells, stride).permute(0, 1, 3, 5, 2, 4)
+    cell_weight = cell_weight.reshape(out_ch, in_ch * stride * stride, cells, cells)
+    return F.conv2d(F.pixel_unshuffle(x, stride), cell_weight, bias)
+
+
+def _exporting() -> bool:
+    return torch.jit.is_tracing() or torch.jit.is_scripting() or torch.onnx.is_in_onnx_export()
+
+
+class Conv2d(nn.Conv2d):
+    """``nn.Conv2d`` (same parameters, same function) whose training pass, for a strided convolution of few input
+    channels, runs as :func:`space_to_depth_conv2d`; inference and export run the plain convolution."""
+
+    def forward(self, x: Tensor) -> Tensor:
+        stride, padding = self.stride[0], self.padding[0]
+        if (
+            _space_to_depth["enabled"]
+            and self.training
+            and torch.is_grad_enabled()
+            and stride > 1
+            and self.in_channels * stride * stride <= SPACE_TO_DEPTH_MAX_CHANNELS
+            and self.groups == 1
+            and not _exporting()
+        ):
+            return space_to_depth_conv2d(x, self.weight, self.bias, stride, padding)
+        return super().forward(x)
+
+
 def conv2d(in_channels: int, out_channels: int, kernel: int, stride: int) -> nn.Conv2d:
     """Convolution with 'same' padding ``(kernel - 1) // 2`` (odd kernels only)."""
     if kernel < 1 or kernel % 2 == 0:
@@ -28,7 +96,7 @@ def conv2d(in_channels: int, out_channels: int, kernel: int, stride: int) -> nn.
         raise ModelConfigError(f"strides must be positive, got {stride}")
     if in_channels < 1 or out_channels < 1:
         raise ModelConfigError(f"channel widths must be positive, got {in_channels} -> {out_channels}")
-    return nn.Conv2d(in_channels, out_channels, kernel, stride=stride, padding=(kernel - 1) // 2)
+    return Conv2d(in_channels, out_channels, kernel, stride=stride, padding=(kernel - 1) // 2)
 
 
 def init_paper_weights(module: nn.Module) -> None:

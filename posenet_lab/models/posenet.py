@@ -24,7 +24,6 @@ from posenet_lab.geometry import (
     compose_translation,
     homography_from_rtn,
     intrinsics_at_stride,
-    pixel_grid,
     pixel_homography,
     residual_homography,
     rtn_from_homo8,
@@ -121,7 +120,6 @@ class PoseNet(nn.Module):
         self.share = share
         camera = default_intrinsics(self.image_hw, dict(intrinsics) if intrinsics else None)
         self.register_buffer("K", camera.matrix(torch.float32), persistent=False)
-        self.register_buffer("pixels", pixel_grid(*self.image_hw), persistent=False)
 
         specs = expand_blocks(blocks)
         self.extractor = None
@@ -156,10 +154,6 @@ class PoseNet(nn.Module):
                 self.levels.append(level)
             built.append(build_block(spec, in_channels, in_hw, 3, where))
         self.blocks = nn.ModuleList(built)
-        if self.extractor is not None:
-            for level in sorted(set(self.levels)):
-                hw = path_output_hw(self.extractor.path[:level], *self.image_hw)
-                self.register_buffer(f"pixels_level{level}", pixel_grid(*hw), persistent=False)
         init_paper_weights(self)
         share_weights(self.blocks, share)
         channels, height, width = built[-1].feature_shape
@@ -212,7 +206,7 @@ class PoseNet(nn.Module):
     def _warp_image2(self, img2, cam2_R_cam1, t_cam2, n_cam1, with_valid: bool = True):
         with full_precision(img2):
             cam2_Hpix_cam1 = pixel_homography(homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1), self.K)
-            return warp_by_homography(img2, cam2_Hpix_cam1, dst_pixels=self.pixels, with_valid=with_valid)
+            return warp_by_homography(img2, cam2_Hpix_cam1, with_valid=with_valid)
 
     def _block_outputs(self, block: PoseBlock, x: Tensor) -> tuple[Tensor, Tensor]:
         """``block``'s translation increment (camera 1's frame) and its feature map (the uncertainty head reads the
@@ -268,12 +262,7 @@ class PoseNet(nn.Module):
                     cam2_H_cam1 = homography_from_rtn(cam2_R_cam1, t_cam2, n_cam1)
                     remaining = residual_homography(cam2_H_derotated, cam2_H_cam1)
                     K_level = intrinsics_at_stride(self.K, self.extractor.strides_to(level))
-                    f2, _ = warp_by_homography(
-                        f2,
-                        pixel_homography(remaining, K_level),
-                        dst_pixels=getattr(self, f"pixels_level{level}"),
-                        with_valid=False,
-                    )
+                    f2, _ = warp_by_homography(f2, pixel_homography(remaining, K_level), with_valid=False)
             t_cam2, features = self._refine(block, torch.cat([features1[level - 1], f2], dim=1), t_cam2, cam2_R_cam1)
             out.t_cam2.append(t_cam2)
             if return_warps:
