@@ -11,6 +11,7 @@ import pytest
 
 from posenet_lab.configs import compose
 from posenet_lab.train import train
+from posenet_lab.training.precision import native_bf16
 
 from .helpers import make_cfg, short
 
@@ -29,13 +30,14 @@ def test_gpu_paper_is_its_paper_row_at_the_paper_sample_count(row):
     assert gpu.data.batch_size == 16 * paper.data.batch_size and paper.data.batch_size == 16
     assert gpu.optimizer.lr == paper.optimizer.lr and gpu.optimizer.lr_scaling == "sqrt"
     assert gpu.optimizer.reference_batch_size == paper.data.batch_size
-    assert gpu.data.cache == "device" and gpu.trainer.precision == "bf16-mixed"
+    assert gpu.data.cache == "device"
+    assert gpu.trainer.precision == ("bf16-mixed" if native_bf16("gpu") else "32-true")
     assert row in gpu.tags
 
 
 def test_gpu_paper_trains_on_the_cpu_through_the_same_code(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "experiment=gpu_paper/table2_row6", "data.generate=quick",
-                   "trainer.accelerator=cpu", "data.batch_size=4", "optimizer.warmup_steps=0", *short())
+                   "trainer.accelerator=cpu", "trainer.precision=bf16-mixed", "data.batch_size=4", "optimizer.warmup_steps=0", *short())
     result = train(cfg)
     assert result["global_step"] == 2 and math.isfinite(result["metrics"]["train/loss"])
     # batch 4 against the reference 16: the square-root rule halves the paper's 2e-4

@@ -10,7 +10,9 @@
 #     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
 #     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors;
 #   - lr 1e-3 (cpu_reference: 5e-4) ramped up over 250 steps and annealed by a cosine per step over the run;
-#   - bf16 autocast for the convolutions (1.28x faster steps on this CPU; the geometry stays float32).
+#   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
+#     steps; the geometry stays float32), float32 elsewhere, where bf16 is 4-5x slower
+#     (posenet_lab/training/precision.py).
 defaults:
   - override /data: paper
   - override /model: table2_row6
@@ -29,7 +31,7 @@ optimizer:
   warmup_steps: 250
 trainer:
   max_epochs: 6
-  precision: bf16-mixed
+  precision: ${bf16_where_native:${.accelerator}}
   enable_progress_bar: false
   log_every_n_steps: 50
 figure_every_n_epochs: 6

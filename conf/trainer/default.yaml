@@ -3,7 +3,8 @@ default_root_dir: ${paths.output_dir}
 max_epochs: 25
 accelerator: auto
 devices: 1
-precision: 32-true       # bf16-mixed: bf16 autocast (convolutions in bf16, geometry stays float32)
+precision: 32-true       # bf16-mixed: bf16 autocast (convolutions in bf16, geometry stays float32);
+                         # ${bf16_where_native:${.accelerator}}: bf16-mixed only where the device computes bf16
 check_val_every_n_epoch: 1
 log_every_n_steps: 10
 deterministic: false

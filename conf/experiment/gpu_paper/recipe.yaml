@@ -5,7 +5,8 @@
 #   - batch 256 (16x the paper's) with the learning rate scaled by the square root of the batch ratio (2e-4 -> 8e-4)
 #     and ramped up over the first epoch's 320 steps;
 #   - the stored set held on the GPU as uint8 (data.cache=device: about 12 GB for 82k pairs), no loader workers;
-#   - bf16 autocast for the convolutions (the geometry stays float32).
+#   - bf16 autocast for the convolutions (the geometry stays float32) on GPUs with bf16 arithmetic (compute
+#     capability 8.0+), float32 on older ones (posenet_lab/training/precision.py).
 # Unmeasured: no GPU was lent to the session that wrote it (issue 14); `make gpu-check` prints the rates to expect.
 data:
   batch_size: 256
@@ -17,5 +18,5 @@ optimizer:
   warmup_steps: 320
 trainer:
   accelerator: gpu
-  precision: bf16-mixed
+  precision: ${bf16_where_native:${.accelerator}}
   log_every_n_steps: 50
