@@ -37,26 +37,27 @@ def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
 
 
 def _grid_points(grid_H_dst: Tensor, height: int, width: int, eps: float) -> tuple[Tensor, Tensor]:
-    """``grid (B, H, W, 2)`` = ``(x, y) / w`` and ``inv_w (B, H, W, 1)`` for ``(x, y, w) = grid_H_dst @ [u, v, 1]``.
+    """``grid (B, 2, H, W)`` = ``(x, y) / w`` and ``inv_w (B, H, W)`` for ``(x, y, w) = grid_H_dst @ [u, v, 1]``.
 
     A homography's rows are affine in ``u`` and ``v``, so every pixel's ``(x, y, w)`` is a column term plus a row
-    term: one broadcast addition (a ``(B, HW, 3) @ (3, 3)`` batched product is about 7x slower on a CPU).
-    Behind the camera (``w <= eps``) the division by ``eps`` throws the sample far outside, where it reads zeros.
+    term: one broadcast addition into planes (a ``(B, HW, 3) @ (3, 3)`` batched product is about 7x slower on a
+    CPU, and interleaved ``(..., 3)`` layouts about 4x). Behind the camera (``w <= eps``) the division by ``eps``
+    throws the sample far outside, where it reads zeros.
     """
     u = torch.arange(width, dtype=grid_H_dst.dtype, device=grid_H_dst.device)
     v = torch.arange(height, dtype=grid_H_dst.dtype, device=grid_H_dst.device)
-    column_terms = (grid_H_dst[:, :, 0:1] * u).transpose(1, 2)  # (B, W, 3)
-    row_terms = (grid_H_dst[:, :, 1:2] * v + grid_H_dst[:, :, 2:3]).transpose(1, 2)  # (B, H, 3)
-    points = row_terms[:, :, None, :] + column_terms[:, None, :, :]  # (B, H, W, 3)
-    inv_w = points[..., 2:].clamp_min(eps).reciprocal()
-    return points[..., :2] * inv_w, inv_w
+    column_terms = grid_H_dst[:, :, 0:1] * u  # (B, 3, W)
+    row_terms = grid_H_dst[:, :, 1:2] * v + grid_H_dst[:, :, 2:3]  # (B, 3, H)
+    points = row_terms[:, :, :, None] + column_terms[:, :, None, :]  # (B, 3, H, W)
+    inv_w = points[:, 2].clamp_min(eps).reciprocal()
+    return points[:, :2] * inv_w[:, None], inv_w
 
 
 class _SamplingGrid(torch.autograd.Function):
     """:func:`_grid_points` with a hand-written backward.
 
     Autograd's own backward of the division makes about a dozen passes over ``(B, H, W)`` tensors; this one makes
-    three passes over ``(B, H, W)`` tensors and four sums: for ``g = (x, y) / w`` and ``D = (dL/dg_x / w, dL/dg_y / w, -(dL/dg) . g / w)``,
+    three passes and four sums: for ``g = (x, y) / w`` and ``D = (dL/dg_x / w, dL/dg_y / w, -(dL/dg) . g / w)``,
     ``dL/dG_row_r = sum_p D_r(p) [u, v, 1]``, whose ``u`` and ``v`` sums are a column sum and a row sum of ``D_r``.
     Where ``w <= eps`` the sample reads zeros and no gradient flows (``1/w`` is clamped).
     """
@@ -77,22 +78,20 @@ class _SamplingGrid(torch.autograd.Function):
         if grad_grid is None:
             return None, None, None, None
         grid, inv_w = ctx.saved_tensors
-        scaled = grad_grid * inv_w  # (B, H, W, 2): D of the first two rows
-        minus_along_w = torch.addcmul(scaled[..., 0] * grid[..., 0], scaled[..., 1], grid[..., 1])  # (B, H, W): -D_2
-        height, width = grid.shape[1:3]
+        scaled = grad_grid * inv_w[:, None]  # (B, 2, H, W): D of the first two rows
+        minus_along_w = torch.addcmul(scaled[:, 0] * grid[:, 0], scaled[:, 1], grid[:, 1])  # (B, H, W): -D_2
+        height, width = grid.shape[-2:]
         u = torch.arange(width, dtype=grid.dtype, device=grid.device)
         v = torch.arange(height, dtype=grid.dtype, device=grid.device)
-        xy_by_column, xy_by_row = scaled.sum(dim=1), scaled.sum(dim=2)  # (B, W, 2), (B, H, 2)
+        xy_by_column, xy_by_row = scaled.sum(dim=2), scaled.sum(dim=3)  # (B, 2, W), (B, 2, H)
         w_by_column, w_by_row = minus_along_w.sum(dim=1), minus_along_w.sum(dim=2)  # (B, W), (B, H)
-        grad_xy = torch.stack([xy_by_column.transpose(1, 2) @ u, xy_by_row.transpose(1, 2) @ v,
-                               xy_by_column.sum(dim=1)], dim=-1)  # (B, 2, 3)
-        grad_w = -torch.stack([w_by_column @ u, w_by_row @ v, w_by_column.sum(dim=1)], dim=-1)  # (B, 3)
-        grad = torch.cat([grad_xy, grad_w.unsqueeze(1)], dim=1)
-        return grad, None, None, None
+        grad_xy = torch.stack([xy_by_column @ u, xy_by_row @ v, xy_by_column.sum(dim=-1)], dim=-1)  # (B, 2, 3)
+        grad_w = -torch.stack([w_by_column @ u, w_by_row @ v, w_by_column.sum(dim=-1)], dim=-1)  # (B, 3)
+        return torch.cat([grad_xy, grad_w.unsqueeze(1)], dim=1), None, None, None
 
 
 def _sampling_grid(grid_H_dst: Tensor, height: int, width: int, eps: float) -> tuple[Tensor, Tensor]:
-    """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, H, W, 2)``, ``inv_w (B, H, W, 1)``."""
+    """``(B, 3, 3)`` homography to normalized sampling coordinates -> ``grid (B, 2, H, W)``, ``inv_w (B, H, W)``."""
     exporting = torch.jit.is_tracing() or torch.compiler.is_compiling()
     if torch.is_grad_enabled() and grid_H_dst.requires_grad and not exporting:
         return _SamplingGrid.apply(grid_H_dst, height, width, eps)
@@ -137,14 +136,14 @@ def warp_by_homography(
         device=src.device,
     )
     grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
-    grid, inv_w = _sampling_grid(grid_H_dst, height, width, eps)
-    warped = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+    grid, inv_w = _sampling_grid(grid_H_dst, height, width, eps)  # planes (B, 2, H, W): grid_sample reads any strides
+    warped = F.grid_sample(src, grid.permute(0, 2, 3, 1), mode="bilinear", padding_mode="zeros", align_corners=True)
     if not with_valid:
         return warped, None
     with torch.no_grad():
         # in front of the camera (w > eps, i.e. 1/w < 1/eps) and inside the source image
         behind = torch.tensor(eps, dtype=inv_w.dtype, device=inv_w.device).reciprocal()  # 1/w where w <= eps
-        inside = (grid.abs().amax(dim=-1) <= 1.0) & (inv_w[..., 0] < behind)
+        inside = (grid.abs().amax(dim=1) <= 1.0) & (inv_w < behind)
     return warped, inside.unsqueeze(1).to(src.dtype)
 
 
