@@ -3,7 +3,8 @@
 For every paper row (Tables I, II and IV):
 - the bidirectional training step: batch 16 pairs in both directions (32 samples), forward with every stage's
   warp, multi-stage loss (photometric, self-supervised; the tilt loss for Table IV), backward and Adam, in float32
-  and under bf16 autocast;
+  and under bf16 autocast, and in float32 with the first layers' space-to-depth training pass turned off
+  (``posenet_lab.models.layers.space_to_depth_training``: what that setting buys);
 - batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace.
 
 Each figure is printed next to a reference measured in the same run: the same blocks' convolutions and fully
@@ -28,6 +29,7 @@ from hydra.utils import instantiate
 from posenet_lab.configs import compose
 from posenet_lab.geometry import with_translation
 from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
+from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.training import PoseNetModule
 from posenet_lab.models.export import (
     example_inputs,
@@ -151,6 +153,8 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None) -> di
         prefix = "" if device == "cpu" else "cuda_"
         row[prefix + "train_step_ms"] = median_ms(make_step(model, batch, False, device), repeats)
         row[prefix + "train_step_bf16_ms"] = median_ms(make_step(model, batch, True, device), repeats)
+        with space_to_depth_training(False):
+            row[prefix + "train_step_plain_conv_ms"] = median_ms(make_step(model, batch, False, device), repeats)
         row[prefix + "bare_blocks_ms"] = median_ms(bare_blocks(model, device), repeats)
     model = model.cpu()
     with tempfile.TemporaryDirectory() as tmp, torch.inference_mode():
@@ -177,14 +181,14 @@ def fmt(value) -> str:
 
 def table(rows: list[dict]) -> str:
     lines = [
-        "| model | train step | bf16 | bare blocks (ref.) | published | infer eager | ORT | torch.export | "
-        "TorchScript | published |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| model | train step | bf16 | no space-to-depth | bare blocks (ref.) | published | infer eager | ORT | "
+        "torch.export | TorchScript | published |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['model']} | {fmt(r['train_step_ms'])} | {fmt(r['train_step_bf16_ms'])} | "
-            f"{fmt(r['bare_blocks_ms'])} | {fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
+            f"{fmt(r.get('train_step_plain_conv_ms'))} | {fmt(r['bare_blocks_ms'])} | {fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
             f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
             f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('published_infer_ms'))} |"
         )
@@ -210,7 +214,8 @@ def main() -> None:
     for name in args.models.split(","):
         rows.append(bench_row(name.strip(), args.repeats, devices, published))
         r = rows[-1]
-        print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, bare blocks "
+        print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, no space-to-depth "
+              f"{r['train_step_plain_conv_ms']:.0f}, bare blocks "
               f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
               f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
     print()

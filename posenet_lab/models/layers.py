@@ -48,8 +48,9 @@ def space_to_depth_conv2d(x: Tensor, weight: Tensor, bias: Tensor | None, stride
     With ``k' = stride * ceil(k / stride)``, the kernel zero-padded to ``k' x k'`` and the padded input cut into
     ``stride x stride`` cells (``pixel_unshuffle``), output pixel ``(i, j)`` is a ``k'/stride`` square convolution of
     ``C * stride²`` channels at ``(i, j)``: the same sums, in another order. Its backward passes are ordinary
-    convolutions of many channels, which oneDNN runs 2-3x faster than the weight gradient of a strided
-    convolution of one or two channels (the first layer on full-resolution images).
+    convolutions of many channels, which oneDNN runs faster than the weight gradient of a strided convolution of
+    one or two channels, the first layer on full-resolution images (7x7, stride 4, batch 32 of 224x320 on an AVX2
+    CPU, forward and backward: one channel 78 -> 34 ms, two channels with the input's gradient 94 -> 69 ms).
     """
     out_ch, in_ch, k, _ = weight.shape
     cells = math.ceil(k / stride)
