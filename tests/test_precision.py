@@ -42,3 +42,10 @@ def test_the_recipes_resolve_to_what_the_device_runs(monkeypatch):
     assert compose("train", ["experiment=cpu_fast"]).trainer.precision == "bf16-mixed"
     assert compose("train", ["experiment=gpu_paper/table2_row6"]).trainer.precision == "32-true"  # no GPU here
     assert compose("train", ["experiment=cpu_fast", "trainer.precision=bf16-mixed"]).trainer.precision == "bf16-mixed"
+
+
+def test_the_command_line_form_of_the_readme_resolves(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: False, raising=False)
+    monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda: False, raising=False)
+    assert compose("train", ["trainer.precision=${bf16_where_native:auto}"]).trainer.precision == "32-true"
