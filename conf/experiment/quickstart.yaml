@@ -1,10 +1,13 @@
 # @package _global_
-# What `make demo` runs: under 3 minutes on 2 CPU cores (data generation, test and export included), on the
-# embedded data, visibly learning (final val EPE under half of predicting zero translation; see the README).
+# What `make demo` runs: about 3 minutes on 2 CPU cores (data generation, test and export included: 2 min 38 s on an
+# Intel machine with AMX, 3 min 25 s on an AMD EPYC with AVX2 only), on the embedded data, visibly learning (final
+# val EPE under half of predicting zero translation; see the README).
 #
 # The recipe is set for time to quality: a higher learning rate than the paper's 2e-4, ramped up over the first two
 # epochs (optimizer.warmup_steps) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
-# Measured, seeds 0/1/2 (val EPE / zero's): torch 2.13.0 0.406 / 0.433 / 0.443, torch 2.14.1 0.427 / 0.514 / 0.433.
+# Measured, seeds 0/1/2 (val EPE / zero's), Intel machine: torch 2.13.0 0.406 / 0.433 / 0.443, torch 2.14.1
+# 0.427 / 0.514 / 0.433; AMD machine, with the faster step (space-to-depth, planar sampling grid): 0.422 / 0.434 /
+# 0.418 under both torch 2.13.0 and 2.14.1.
 # With a one-epoch ramp (64 steps) they were 0.500 / 0.463 / 0.460 and 0.431 / 0.445 / 0.582, the last after 3
 # epochs at zero's EPE. That plateau is the failure the ramp is for: at 2e-3, even with a ramp, training never
 # leaves it, and the network is then dead (99.6 % zeros in the extractor's first level, a constant prediction):
@@ -21,6 +24,8 @@ data:
   root: ${paths.data_dir}/quickstart
   target: mid
   num_pairs: {train: 1024, val: 128, test: 128}
+  cache: device   # the 1,280 pairs decoded once into memory (180 MB), no loader worker competing for the 2 cores:
+  num_workers: 0  # 149 s against 170 s for the same 7 epochs, the same val/epe (2-core AMD EPYC)
 optimizer:
   lr: 1.2e-3
   warmup_steps: 128  # two epochs of 64 steps (1,024 pairs, batch 16)
