@@ -54,3 +54,12 @@ def test_the_layer_takes_the_space_to_depth_path_only_where_it_is_meant_to(monke
         first(x)
     assert len(calls) == 1
     torch.testing.assert_close(trained, plain, rtol=0, atol=1e-5)
+
+
+def test_dilated_or_grouped_layers_keep_the_plain_convolution():
+    """Only what space_to_depth_conv2d computes takes it: a dilated, grouped or reflect-padded layer does not."""
+    x = torch.rand(2, 2, 24, 24, requires_grad=True)
+    for layer in (Conv2d(2, 4, 3, stride=2, padding=1, dilation=2), Conv2d(2, 4, 3, stride=2, padding=1, groups=2),
+                  Conv2d(2, 4, 3, stride=2, padding=1, padding_mode="reflect")):
+        assert not layer._square_and_plain()
+        torch.testing.assert_close(layer(x), torch.nn.Conv2d.forward(layer, x))

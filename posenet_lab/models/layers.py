@@ -75,18 +75,31 @@ class Conv2d(nn.Conv2d):
     channels, runs as :func:`space_to_depth_conv2d`; inference and export run the plain convolution."""
 
     def forward(self, x: Tensor) -> Tensor:
-        stride, padding = self.stride[0], self.padding[0]
+        stride = self.stride[0]
         if (
             _space_to_depth["enabled"]
             and self.training
             and torch.is_grad_enabled()
             and stride > 1
             and self.in_channels * stride * stride <= SPACE_TO_DEPTH_MAX_CHANNELS
-            and self.groups == 1
+            and self._square_and_plain()
             and not _exporting()
         ):
-            return space_to_depth_conv2d(x, self.weight, self.bias, stride, padding)
+            return space_to_depth_conv2d(x, self.weight, self.bias, stride, self.padding[0])
         return super().forward(x)
+
+    def _square_and_plain(self) -> bool:
+        """Square kernel, stride and integer padding, no dilation or groups, zero padding: what
+        :func:`space_to_depth_conv2d` computes."""
+        return (
+            self.kernel_size[0] == self.kernel_size[1]
+            and self.stride[0] == self.stride[1]
+            and isinstance(self.padding, tuple)
+            and self.padding[0] == self.padding[1]
+            and self.dilation == (1, 1)
+            and self.groups == 1
+            and self.padding_mode == "zeros"
+        )
 
 
 def conv2d(in_channels: int, out_channels: int, kernel: int, stride: int) -> nn.Conv2d:
