@@ -23,9 +23,16 @@ from posenet_lab.summary import model_names
 
 # Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
 EXPORTED = [name for name in model_names() if name not in ALIASES]
+# One config per code path the exports go through runs by default (plain, dense, residual and separable blocks,
+# shared weights, image and feature pyramids, the tilt network); the other rows, about 10 s each, are `slow`
+# (`make test-all`).
+EVERY_PATH = {"table1_row6", "table1_row2", "table1_row3", "icstn3_separable", "icstn3_share_all", "table2_row4",
+              "table2_row6", "table4_row1"}
 
 
-@pytest.mark.parametrize("name", EXPORTED)
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=() if n in EVERY_PATH else pytest.mark.slow) for n in EXPORTED]
+)
 def test_exports_agree_with_eager(name, tmp_path):
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model).eval()
