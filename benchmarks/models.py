@@ -188,7 +188,8 @@ def table(rows: list[dict]) -> str:
     for r in rows:
         lines.append(
             f"| {r['model']} | {fmt(r['train_step_ms'])} | {fmt(r['train_step_bf16_ms'])} | "
-            f"{fmt(r.get('train_step_plain_conv_ms'))} | {fmt(r['bare_blocks_ms'])} | {fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
+            f"{fmt(r.get('train_step_plain_conv_ms'))} | {fmt(r['bare_blocks_ms'])} | "
+            f"{fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
             f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
             f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('published_infer_ms'))} |"
         )

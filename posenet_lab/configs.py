@@ -9,7 +9,7 @@ from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig
 
-import posenet_lab.training.precision  # noqa: F401  (the resolvers the configs name)
+import posenet_lab.precision  # noqa: F401  (registers ${bf16_where_native:}, which configs name)
 
 # The config tree at the repository's top level (the packages are installed editable, as the README says).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"

@@ -11,7 +11,7 @@ import pytest
 
 from posenet_lab.configs import compose
 from posenet_lab.train import train
-from posenet_lab.training.precision import native_bf16
+from posenet_lab.precision import native_bf16
 
 from .helpers import make_cfg, short
 
@@ -37,7 +37,8 @@ def test_gpu_paper_is_its_paper_row_at_the_paper_sample_count(row):
 
 def test_gpu_paper_trains_on_the_cpu_through_the_same_code(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "experiment=gpu_paper/table2_row6", "data.generate=quick",
-                   "trainer.accelerator=cpu", "trainer.precision=bf16-mixed", "data.batch_size=4", "optimizer.warmup_steps=0", *short())
+                   "trainer.accelerator=cpu", "trainer.precision=bf16-mixed", "data.batch_size=4",
+                   "optimizer.warmup_steps=0", *short())
     result = train(cfg)
     assert result["global_step"] == 2 and math.isfinite(result["metrics"]["train/loss"])
     # batch 4 against the reference 16: the square-root rule halves the paper's 2e-4

@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from posenet_lab.configs import compose
-from posenet_lab.training import precision
+from posenet_lab import precision
 
 
 @pytest.mark.parametrize("amx, avx512_bf16, expected", [(True, False, "bf16-mixed"), (False, True, "bf16-mixed"),

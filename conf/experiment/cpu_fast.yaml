@@ -12,7 +12,7 @@
 #   - lr 1e-3 (cpu_reference: 5e-4) ramped up over 250 steps and annealed by a cosine per step over the run;
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
 #     steps; the geometry stays float32), float32 elsewhere, where bf16 is 3-8x slower
-#     (posenet_lab/training/precision.py).
+#     (posenet_lab/precision.py).
 defaults:
   - override /data: paper
   - override /model: table2_row6
