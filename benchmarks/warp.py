@@ -2,7 +2,8 @@
 
 Ours, as the cascade calls it (``warp_by_homography`` with the destination -> source ``cam2_Hpix_cam1``),
 against kornia's ``warp_perspective`` on the same batch (float32 ``B x 1 x 224 x 320`` images, homographies of
-the paper's envelope). kornia takes the source -> destination homography, so its timing includes the batched 3x3 inverse a caller holding ``cam2_Hpix_cam1`` would need.
+the paper's envelope). kornia takes the source -> destination homography, so its timing includes the batched 3x3
+inverse a caller holding ``cam2_Hpix_cam1`` would need.
 
 Rows: forward without the validity mask (kornia computes none), forward with it (what the photometric loss uses),
 and forward + backward (gradients for the image and the homography, as in the feature cascade; ``sum`` as the
