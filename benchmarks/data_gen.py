@@ -2,7 +2,8 @@
 
 Prints each figure next to a reference measured in the same run:
 - the generator's pairs/s with 100 renders per exposure (``data_gen=paper``, every worker), against the bare
-  cost of one pair: 200 ``cv2.warpPerspective`` calls of the same sizes, run in the same number of processes;
+  cost of one pair: 200 ``cv2.warpPerspective`` calls of the same sizes, in the same worker processes, in
+  rounds alternating with the generator's (``--rounds``), and a whole generation run of ``--pairs`` pairs;
 - peak memory per worker;
 - adaptive blur: speed-up and PSNR against the 100-render images;
 - the torch renderer on the CPU (and on CUDA when available), against the cv2 renderer.
@@ -23,8 +24,11 @@ import cv2
 import numpy as np
 import torch
 
+from data_gen import store
+from data_gen.config import identity, intrinsics_of, validate
 from data_gen.generate import generate
-from data_gen.pairs import PairGenerator
+from data_gen.pairs import PairGenerator, generate_in_worker, init_worker
+from data_gen.textures import build_texture_source
 from posenet_lab.configs import compose as compose_config
 
 HEIGHT, WIDTH = 224, 320
@@ -44,12 +48,52 @@ def _bare_pairs(args) -> float:
     return time.perf_counter() - start
 
 
-def bare_rate(workers: int, pairs_per_worker: int, texture_hw: tuple[int, int]) -> float:
-    with mp.get_context("spawn").Pool(workers) as pool:
-        pool.map(_bare_pairs, [(2, texture_hw)] * workers)  # warm-up
-        start = time.perf_counter()
-        pool.map(_bare_pairs, [(pairs_per_worker, texture_hw)] * workers)
-        return workers * pairs_per_worker / (time.perf_counter() - start)
+def _timed_chunk(indices) -> float:
+    """Seconds for the generator to generate and write one chunk in this worker (``generate_in_worker``)."""
+    start = time.perf_counter()
+    generate_in_worker(indices)
+    return time.perf_counter() - start
+
+
+def _round_rate(pool, fn, tasks, pairs_per_task: int) -> float:
+    """Pairs/s of the pool in one round: each worker's own pairs over its own seconds, summed (a round's wall
+    time would also count the faster worker's wait for the slower one, which a long run never has)."""
+    return sum(pairs_per_task / seconds for seconds in pool.map(fn, tasks, chunksize=1))
+
+
+def interleaved_rates(workers: int, rounds: int, texture_hw: tuple[int, int], out: str) -> tuple[list, list]:
+    """Generator and bare-warp pairs/s in alternating rounds of the same worker processes.
+
+    Each generator round gives every worker one storage chunk to generate and write (``generate_in_worker``, the
+    generator's own work unit, rejected and redrawn pairs included); each bare round gives every worker as many
+    pairs of bare warps. These machines
+    drift by tens of percent within a minute, so a reference timed once, before or after, would add its drift to
+    the ratio; alternating rounds of a few seconds see the same machine.
+
+    Returns:
+        ``rounds`` generator rates and ``rounds + 1`` bare rates, the bare ones before, between and after them.
+    """
+    cfg = compose_config("generate", ["data_gen=paper", f"workers={workers}", f"out={out}", "progress=false"])
+    chunk = int(cfg.chunk_size)
+    num_pairs = (rounds + 1) * workers * chunk
+    cfg = compose_config("generate", ["data_gen=paper", f"workers={workers}", f"out={out}", "progress=false",
+                                      f"num_pairs={num_pairs}"])
+    config, config_hash = identity(cfg, validate(cfg))
+    intrinsics = intrinsics_of(cfg.data_gen)
+    store.create_or_resume(out, config, config_hash, num_pairs, chunk, (intrinsics.height, intrinsics.width),
+                           {k: getattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")}, overwrite=False)
+    chunks = [range(start, start + chunk) for start in range(0, num_pairs, chunk)]
+    bare_tasks = [(chunk, texture_hw)] * workers
+    textures = build_texture_source(cfg.textures, int(cfg.seed))
+    with mp.get_context("spawn").Pool(workers, initializer=init_worker, initargs=(cfg, textures)) as pool:
+        pool.map(_bare_pairs, [(2, texture_hw)] * workers, chunksize=1)  # warm-up
+        pool.map(_timed_chunk, chunks[:workers], chunksize=1)  # warm-up: photo loading, first calls
+        bare = [_round_rate(pool, _bare_pairs, bare_tasks, chunk)]
+        generator = []
+        for k in range(1, rounds + 1):
+            generator.append(_round_rate(pool, _timed_chunk, chunks[k * workers : (k + 1) * workers], chunk))
+            bare.append(_round_rate(pool, _bare_pairs, bare_tasks, chunk))
+    return generator, bare
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
@@ -67,7 +111,8 @@ def timed_records(overrides: list[str], count: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=1000, help="pairs generated for the throughput figure")
+    parser.add_argument("--pairs", type=int, default=1000, help="pairs of the end-to-end run (fresh workers, one data set)")
+    parser.add_argument("--rounds", type=int, default=8, help="alternating generator and bare rounds for the ratio")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", default="outputs/benchmarks/data_gen.json")
     args = parser.parse_args()
@@ -75,23 +120,29 @@ def main() -> None:
     torch.set_num_threads(1)
     results: dict = {"workers": args.workers, "cpu_count": os.cpu_count()}
 
+    full, full_rate = timed_records([], 40)
+    # The bare reference warps from a texture of the median size the generator placed.
+    texture_hw = tuple(int(v) for v in np.median([r.texture_hw for r in full], axis=0))
     with tempfile.TemporaryDirectory() as tmp:
+        generator_rates, bare_rates = interleaved_rates(args.workers, args.rounds, texture_hw, f"{tmp}/rounds")
         cfg = compose_config(
             "generate",
             ["data_gen=paper", f"num_pairs={args.pairs}", f"workers={args.workers}", f"out={tmp}/d", "progress=false"],
         )
         summary = generate(cfg)
-        rate = summary["steady_pairs_per_s"]
-        results["generator_pairs_per_s_with_startup"] = summary["pairs_per_s"]
+    # Each generator round against the mean of the bare rounds just before and just after it.
+    ratios = [g / ((b0 + b1) / 2) for g, b0, b1 in zip(generator_rates, bare_rates, bare_rates[1:])]
+    rate, bare, ratio = (float(np.median(v)) for v in (generator_rates, bare_rates, ratios))
+    # The largest child so far: a generator worker (the bare reference's work holds one texture and one image).
     peak_worker_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    full, full_rate = timed_records([], 40)
-    # The bare reference warps from a texture of the median size the generator placed.
-    texture_hw = tuple(int(v) for v in np.median([r.texture_hw for r in full], axis=0))
-    bare = bare_rate(args.workers, max(20, args.pairs // (4 * args.workers)), texture_hw)
     results["bare_texture_hw"] = list(texture_hw)
-    results["generator_pairs_per_s"] = rate
+    results["rounds"] = args.rounds
+    results["generator_pairs_per_s"] = round(rate, 2)
     results["bare_warp_pairs_per_s"] = round(bare, 2)
-    results["ratio_to_bare"] = round(rate / bare, 3)
+    results["ratio_to_bare"] = round(ratio, 3)
+    results["ratio_to_bare_per_round"] = [round(r, 3) for r in ratios]
+    results["end_to_end_pairs_per_s"] = summary["pairs_per_s"]
+    results["end_to_end_steady_pairs_per_s"] = summary["steady_pairs_per_s"]
     results["paper_train_split_minutes"] = round(82172 / rate / 60, 1)
     results["peak_rss_per_worker_mb"] = round(peak_worker_mb, 1)
     results["rejected_texture_poor"] = summary["rejected_texture_poor"]
@@ -115,9 +166,14 @@ def main() -> None:
         results["torch_renderer"]["cuda_device"] = torch.cuda.get_device_name()
 
     print(f"data_gen benchmark ({args.workers} workers, {os.cpu_count()} cores)")
-    print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s steady "
-          f"({summary['pairs_per_s']} with worker start-up)")
-    print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s ({texture_hw[1]}x{texture_hw[0]} texture)  ratio {rate / bare:.2f} (target >= 0.8)")
+    print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s (median of {args.rounds} rounds of one "
+          f"chunk per worker, written)")
+    print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s (median of {args.rounds + 1} rounds between "
+          f"them; {texture_hw[1]}x{texture_hw[0]} texture)")
+    print(f"  ratio, each round against the bare ones around it: {ratio:8.2f} median (rounds "
+          f"{min(ratios):.2f}-{max(ratios):.2f}; target >= 0.8)")
+    print(f"  end to end, {args.pairs} pairs, fresh workers      : {summary['pairs_per_s']:8.2f} pairs/s "
+          f"({summary['steady_pairs_per_s']} after the first chunk)")
     print(f"  paper-scale train split (82,172 pairs)          : {results['paper_train_split_minutes']:8.1f} min (target < 30)")
     print(f"  peak memory per worker                          : {peak_worker_mb:8.1f} MB (target < 1024)")
     a = results["adaptive"]

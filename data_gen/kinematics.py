@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from posenet_lab.geometry import euler_rates_from_body_rates, euler_to_rotation
+from posenet_lab.geometry import euler_rates_from_body_rates
 
 
 @dataclass
@@ -65,21 +65,25 @@ def integrate(motions: list[Motion], dt: float, num_steps: int) -> np.ndarray:
     Returns:
         ``(B, num_steps, 6)`` float64 pose rows ``[roll, pitch, yaw, x, y, z]`` at steps ``0 .. num_steps - 1``.
     """
-    euler = torch.tensor(np.stack([m.euler0 for m in motions]), dtype=torch.float64)
-    velocity = torch.tensor(np.stack([m.velocity_heading for m in motions]), dtype=torch.float64)
-    body_rates = torch.tensor(np.stack([m.body_rates for m in motions]), dtype=torch.float64)
-    position = torch.zeros_like(euler)
-    position[:, 2] = -1.0
-    poses = torch.empty(len(motions), num_steps, 6, dtype=torch.float64)
-    zeros = torch.zeros_like(euler[:, :2])
-    for step in range(num_steps):
-        poses[:, step, :3] = euler
-        poses[:, step, 3:] = position
-        heading_R_world = euler_to_rotation(torch.cat([zeros, euler[:, 2:]], dim=-1))
-        velocity_world = (heading_R_world.transpose(-1, -2) @ velocity.unsqueeze(-1)).squeeze(-1)
-        euler = euler + dt * euler_rates_from_body_rates(euler, body_rates)
-        position = position + dt * velocity_world
-    return poses.numpy()
+    with torch.inference_mode():  # hundreds of small steps: autograd's bookkeeping would cost a third
+        euler = torch.tensor(np.stack([m.euler0 for m in motions]), dtype=torch.float64)
+        vx, vy, vz = torch.tensor(np.stack([m.velocity_heading for m in motions]), dtype=torch.float64).unbind(-1)
+        body_rates = torch.tensor(np.stack([m.body_rates for m in motions]), dtype=torch.float64)
+        position = torch.zeros_like(euler)
+        position[:, 2] = -1.0
+        zeros = torch.zeros_like(euler[:, :2])
+        eulers, positions = [], []
+        for _ in range(num_steps):
+            eulers.append(euler)
+            positions.append(position)
+            # The heading frame's velocity in the world: R_z(yaw)^T @ v, written out (cos and sin of the same
+            # (B, 3) heading angles as euler_to_rotation would take, so the values are the same to the bit).
+            heading = torch.cat([zeros, euler[:, 2:]], dim=-1)
+            cos_yaw, sin_yaw = torch.tensor(np.cos(heading[:, 2].numpy())), torch.tensor(np.sin(heading[:, 2].numpy()))
+            velocity_world = torch.stack([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy, vz], dim=-1)
+            euler = euler + dt * euler_rates_from_body_rates(euler, body_rates)
+            position = position + dt * velocity_world
+        return torch.cat([torch.stack(eulers, dim=1), torch.stack(positions, dim=1)], dim=-1).numpy()
 
 
 def render_steps(exposure_n: int, interval_n: int) -> tuple[np.ndarray, np.ndarray]:

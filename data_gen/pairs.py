@@ -149,7 +149,8 @@ class PairGenerator:
         min_density = float(placement.min_texture_px_per_image_px) * self.intrinsics.fx
         image, texture_H_plane = render.place_texture(rng, texture.image, box, density, min_density)
 
-        images, counts = [], []
+        images, counts, gradients = [], [], []
+        min_gradient = float(preset.rejection.min_mean_gradient)
         for steps, rows in ((steps1, slice(0, n_exp)), (steps2, slice(n_exp, 2 * n_exp))):
             tex_H_img = texture_H_plane @ plane_H_img[rows]
             if preset.blur.adaptive and len(steps) > 2:
@@ -162,11 +163,10 @@ class PairGenerator:
                 blurry = render.render_cv2(image, tex_H_img, self.height, self.width)
             images.append(render.to_uint8(blurry))
             counts.append(len(tex_H_img))
-
-        gradients = np.array([mean_gradient(img) for img in images])
-        if gradients.min() < float(preset.rejection.min_mean_gradient):
-            result.rejected_texture_poor += 1
-            return None
+            gradients.append(mean_gradient(images[-1]))
+            if gradients[-1] < min_gradient:  # a texture-poor image 1 rejects the pair: image 2 is not rendered
+                result.rejected_texture_poor += 1
+                return None
         return PairRecord(
             index=index,
             img1=images[0],
@@ -176,7 +176,7 @@ class PairGenerator:
             body_rates=motion.body_rates,
             exposure_s=motion.exposure_s,
             renders=np.array(counts),
-            mean_gradient=gradients,
+            mean_gradient=np.array(gradients),
             texture=texture.name,
             seed_key=self.seed_key(index, attempt),
             texture_hw=image.shape,

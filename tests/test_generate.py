@@ -180,6 +180,48 @@ def test_texture_poor_pairs_are_rejected_and_counted(generate_cfg):
     assert gradients.min() >= 3.0
 
 
+def test_a_texture_poor_image_1_rejects_its_pair_before_image_2_is_rendered(generate_cfg, monkeypatch):
+    from data_gen import render
+    from data_gen.pairs import ChunkResult
+
+    renders = []
+    plain = render.render_cv2
+    monkeypatch.setattr(render, "render_cv2", lambda *args: renders.append(1) or plain(*args))
+    pending = [(index, 0) for index in range(4)]
+    poor = ChunkResult(records=[])
+    outcomes = list(PairGenerator(generate_cfg("data_gen.rejection.min_mean_gradient=1.0e9"))._attempt(pending, poor))
+    assert outcomes == [None] * 4 and poor.rejected_texture_poor + poor.rejected_horizon == 4
+    assert len(renders) == poor.rejected_texture_poor > 0  # one image each
+    renders.clear()
+    kept = [r for r in PairGenerator(generate_cfg())._attempt(pending, ChunkResult(records=[])) if r is not None]
+    assert kept and len(renders) == 2 * len(kept)
+
+
+def test_integration_gives_the_rotation_matrix_forms_poses_to_the_bit():
+    """``kinematics.integrate`` writes R_z(yaw)^T v out; the poses are those of the matrix product, for any batch."""
+    from data_gen import kinematics
+    from data_gen.pairs import plain_settings
+    from posenet_lab.geometry import euler_rates_from_body_rates, euler_to_rotation
+
+    def with_matrices(motions, dt, steps):
+        euler = torch.tensor(np.stack([m.euler0 for m in motions]), dtype=torch.float64)
+        velocity = torch.tensor(np.stack([m.velocity_heading for m in motions]), dtype=torch.float64)
+        rates = torch.tensor(np.stack([m.body_rates for m in motions]), dtype=torch.float64)
+        position = torch.tensor([[0.0, 0.0, -1.0]], dtype=torch.float64).repeat(len(motions), 1)
+        poses = []
+        for _ in range(steps):
+            poses.append(torch.cat([euler, position], dim=-1))
+            heading = torch.cat([torch.zeros_like(euler[:, :2]), euler[:, 2:]], dim=-1)
+            position = position + dt * (euler_to_rotation(heading).transpose(-1, -2) @ velocity[..., None])[..., 0]
+            euler = euler + dt * euler_rates_from_body_rates(euler, rates)
+        return torch.stack(poses, dim=1).numpy()
+
+    preset = plain_settings(compose_config("generate", ["data_gen=paper"]).data_gen)
+    for size in (1, 3, 8, 33):
+        motions = [kinematics.sample_motion(np.random.default_rng([size, i]), preset) for i in range(size)]
+        assert np.array_equal(kinematics.integrate(motions, 1.0e-3, 60), with_matrices(motions, 1.0e-3, 60))
+
+
 def test_torch_renderer_matches_cv2_within_one_grey_level(generate_cfg, tmp_path):
     cfg = generate_cfg("num_pairs=4")
     a = PairGenerator(cfg).generate(range(4)).records
