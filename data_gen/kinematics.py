@@ -79,7 +79,7 @@ def integrate(motions: list[Motion], dt: float, num_steps: int) -> np.ndarray:
             # The heading frame's velocity in the world: R_z(yaw)^T @ v, written out (cos and sin of the same
             # (B, 3) heading angles as euler_to_rotation would take, so the values are the same to the bit).
             heading = torch.cat([zeros, euler[:, 2:]], dim=-1)
-            cos_yaw, sin_yaw = torch.tensor(np.cos(heading[:, 2].numpy())), torch.tensor(np.sin(heading[:, 2].numpy()))
+            cos_yaw, sin_yaw = torch.cos(heading)[:, 2], torch.sin(heading)[:, 2]
             velocity_world = torch.stack([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy, vz], dim=-1)
             euler = euler + dt * euler_rates_from_body_rates(euler, body_rates)
             position = position + dt * velocity_world
