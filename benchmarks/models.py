@@ -11,7 +11,8 @@ Each figure is printed next to a reference measured in the same run: the same bl
 connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
 With ``--published DIR`` (a checkout of github.com/tudelft/PoseNet_Planar), the paper's own implementation of
 Table I row 6 and Table II rows 4 and 6 is timed in the same run on the same inputs (``benchmarks/published.py``),
-right after ours, and the ratios are printed. On a CUDA machine the GPU figures are added.
+right after ours, and the ratios are printed. On a CUDA machine the GPU figures are added. Both run with glibc's
+malloc keeping freed memory, as training does (``keep_freed_memory``; ``--default-malloc`` leaves it as it is).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from pathlib import Path
 import torch
 from hydra.utils import instantiate
 
+from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.configs import compose
 from posenet_lab.geometry import with_translation
 from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
@@ -203,14 +205,19 @@ def main() -> None:
     parser.add_argument("--out", default="outputs/benchmarks/models.json")
     parser.add_argument("--published", metavar="DIR", help="a checkout of github.com/tudelft/PoseNet_Planar: time "
                         "its Table I row 6 and Table II rows 4 and 6 in the same run")
+    parser.add_argument("--default-malloc", action="store_true", help="leave glibc's malloc as it is (training "
+                        "sets keep_freed_memory: posenet_lab/allocator.py)")
     args = parser.parse_args()
+    # As training does (keep_freed_memory: true), for this process: ours and the published code alike.
+    kept = False if args.default_malloc else keep_freed_memory()
     published = None
     if args.published:
         from benchmarks import published as paper_code
 
         published = paper_code.load(args.published)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, devices {devices}; times in ms (median)")
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, devices {devices}; times in ms (median); "
+          f"malloc keeps freed memory: {kept}")
     rows = []
     for name in args.models.split(","):
         rows.append(bench_row(name.strip(), args.repeats, devices, published))

@@ -29,3 +29,5 @@ train_only: null           # train only the parameters under these names, e.g. [
                            # on a trained network (python -m posenet_lab.train ... init_from=RUN_DIR train_only=[scale_head])
 test: true                 # evaluate the best checkpoint on the test split after fitting
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)
+keep_freed_memory: true    # glibc's malloc keeps freed memory for the next step instead of mapping it afresh: steps
+                           # without page faults, about 12 % faster on a 2-core CPU (posenet_lab/allocator.py)

@@ -19,6 +19,7 @@ from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
 from omegaconf import DictConfig, OmegaConf
 
+from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import compose
 from posenet_lab.runs import (
@@ -163,6 +164,8 @@ def train(cfg: DictConfig) -> dict:
     """
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
+    if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
+        log.info("keep_freed_memory: not glibc's malloc here; allocation left as it is")
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
     initialise_from(net, cfg.get("init_from"), cfg.get("train_only"))
