@@ -78,9 +78,7 @@ class _SamplingGrid(torch.autograd.Function):
         if grad_grid is None:
             return None, None, None, None
         grid, inv_w = ctx.saved_tensors
-        # (B, 2, H, W): D of the first two rows, written as planes (grid_sample's gradient is interleaved (B, H, W, 2)
-        # underneath; the product in its layout would make every pass below a strided one: 1.6x slower)
-        scaled = torch.mul(grad_grid, inv_w[:, None], out=torch.empty_like(grid))
+        scaled = grad_grid * inv_w[:, None]  # (B, 2, H, W): D of the first two rows
         minus_along_w = torch.addcmul(scaled[:, 0] * grid[:, 0], scaled[:, 1], grid[:, 1])  # (B, H, W): -D_2
         height, width = grid.shape[-2:]
         u = torch.arange(width, dtype=grid.dtype, device=grid.device)
