@@ -66,9 +66,8 @@ def interleaved_rates(workers: int, rounds: int, texture_hw: tuple[int, int], ou
 
     Each generator round gives every worker one storage chunk to generate and write (``generate_in_worker``, the
     generator's own work unit, rejected and redrawn pairs included); each bare round gives every worker as many
-    pairs of bare warps. These machines
-    drift by tens of percent within a minute, so a reference timed once, before or after, would add its drift to
-    the ratio; alternating rounds of a few seconds see the same machine.
+    pairs of bare warps. These machines drift by tens of percent within a minute, so a reference timed once,
+    before or after, would add its drift to the ratio; alternating rounds of a few seconds see the same machine.
 
     Returns:
         ``rounds`` generator rates and ``rounds + 1`` bare rates, the bare ones before, between and after them.

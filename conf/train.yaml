@@ -30,4 +30,4 @@ train_only: null           # train only the parameters under these names, e.g. [
 test: true                 # evaluate the best checkpoint on the test split after fitting
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)
 keep_freed_memory: true    # glibc's malloc keeps freed memory for the next step instead of mapping it afresh: steps
-                           # without page faults, about 12 % faster on a 2-core CPU (posenet_lab/allocator.py)
+                           # without page faults, 10-20 % faster on a 2-core CPU (posenet_lab/allocator.py)

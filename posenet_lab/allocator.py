@@ -3,9 +3,9 @@
 By default glibc maps every allocation above a threshold (128 kB, adapting up to 32 MB) fresh from the kernel and
 unmaps it when freed. A training step on full-resolution batches allocates and frees hundreds of MB of
 activations, so every step paid for them again in page faults: 45,000 minor faults per step of Table II row 6 at
-batch 16 in both directions, about 12 % of its time on a 2-core AMD EPYC (``python -m benchmarks.models`` prints
-the step both ways). With mmap off for allocations and the heap never trimmed, each step reuses the memory of the
-one before (the process keeps its peak; nothing is allocated twice).
+batch 16 in both directions, 10-20 % of its time on a 2-core AMD EPYC (416-469 ms against 480-565 ms, measured in
+alternating processes). With mmap off for allocations and the heap never trimmed, each step reuses the memory of
+the one before; the process keeps its peak. ``python -m benchmarks.models --default-malloc`` times without it.
 
 Linux with glibc only; elsewhere (macOS, musl) nothing changes and :func:`keep_freed_memory` returns False.
 """
