@@ -19,7 +19,7 @@ from torch import Tensor, nn
 from posenet_lab.geometry import homo8_translation
 from posenet_lab.models import CascadeOutput
 
-from .base import Loss, LossOutput, TrainingBatch
+from .base import LossOutput, TrainingBatch
 from .photometric import PhotometricLoss
 from .supervised import SupervisedLoss
 
