@@ -193,8 +193,9 @@ def test_a_texture_poor_image_1_rejects_its_pair_before_image_2_is_rendered(gene
     assert outcomes == [None] * 4 and poor.rejected_texture_poor + poor.rejected_horizon == 4
     assert len(renders) == poor.rejected_texture_poor > 0  # one image each
     renders.clear()
-    kept = [r for r in PairGenerator(generate_cfg())._attempt(pending, ChunkResult(records=[])) if r is not None]
-    assert kept and len(renders) == 2 * len(kept)
+    usual = ChunkResult(records=[])
+    kept = [r for r in PairGenerator(generate_cfg())._attempt(pending, usual) if r is not None]
+    assert kept and len(renders) == 2 * len(kept) + usual.rejected_texture_poor
 
 
 def test_integration_gives_the_rotation_matrix_forms_poses_to_the_bit():
