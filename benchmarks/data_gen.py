@@ -24,9 +24,8 @@ import cv2
 import numpy as np
 import torch
 
-from data_gen import store
-from data_gen.config import identity, intrinsics_of, validate
-from data_gen.generate import generate
+from data_gen.config import identity, validate
+from data_gen.generate import generate, open_output
 from data_gen.pairs import PairGenerator, generate_in_worker, init_worker
 from data_gen.textures import build_texture_source
 from posenet_lab.configs import compose as compose_config
@@ -74,13 +73,9 @@ def interleaved_rates(workers: int, rounds: int, texture_hw: tuple[int, int], ou
     """
     cfg = compose_config("generate", ["data_gen=paper", f"workers={workers}", f"out={out}", "progress=false"])
     chunk = int(cfg.chunk_size)
-    num_pairs = (rounds + 1) * workers * chunk
-    cfg = compose_config("generate", ["data_gen=paper", f"workers={workers}", f"out={out}", "progress=false",
-                                      f"num_pairs={num_pairs}"])
+    num_pairs = cfg.num_pairs = (rounds + 1) * workers * chunk
     config, config_hash = identity(cfg, validate(cfg))
-    intrinsics = intrinsics_of(cfg.data_gen)
-    store.create_or_resume(out, config, config_hash, num_pairs, chunk, (intrinsics.height, intrinsics.width),
-                           {k: getattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")}, overwrite=False)
+    open_output(cfg, num_pairs, config, config_hash)
     chunks = [range(start, start + chunk) for start in range(0, num_pairs, chunk)]
     bare_tasks = [(chunk, texture_hw)] * workers
     textures = build_texture_source(cfg.textures, int(cfg.seed))

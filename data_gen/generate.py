@@ -45,20 +45,25 @@ def generate(cfg: DictConfig) -> dict:
     """Validate ``cfg``, then generate (or finish) the data set at ``cfg.out``; returns the run's summary."""
     num_pairs = validate(cfg)
     kill_after = kill_after_chunks(cfg)
-    intrinsics = intrinsics_of(cfg.data_gen)
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
     config, config_hash = identity(cfg, num_pairs)
     with store.writer_lock(cfg.out):  # one writer per data set: a second run on the same out= is refused
-        return _fill(cfg, num_pairs, kill_after, intrinsics, textures, config, config_hash)
+        return _fill(cfg, num_pairs, kill_after, textures, config, config_hash)
 
 
-def _fill(cfg: DictConfig, num_pairs: int, kill_after, intrinsics, textures, config: dict, config_hash: str) -> dict:
-    """Create or resume the data set at ``cfg.out`` and generate its pending chunks (under the writer lock)."""
-    chunk_size = int(cfg.chunk_size)
-    group = store.create_or_resume(
-        cfg.out, config, config_hash, num_pairs, chunk_size, (intrinsics.height, intrinsics.width),
+def open_output(cfg: DictConfig, num_pairs: int, config: dict, config_hash: str):
+    """Create or resume the data set at ``cfg.out`` for ``num_pairs`` pairs of ``cfg``'s camera (a zarr group)."""
+    intrinsics = intrinsics_of(cfg.data_gen)
+    return store.create_or_resume(
+        cfg.out, config, config_hash, num_pairs, int(cfg.chunk_size), (intrinsics.height, intrinsics.width),
         {k: getattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")}, bool(cfg.overwrite),
     )
+
+
+def _fill(cfg: DictConfig, num_pairs: int, kill_after, textures, config: dict, config_hash: str) -> dict:
+    """Create or resume the data set at ``cfg.out`` and generate its pending chunks (under the writer lock)."""
+    chunk_size = int(cfg.chunk_size)
+    group = open_output(cfg, num_pairs, config, config_hash)
     chunks = store.pending_chunks(group)
     work = [range(c * chunk_size, min((c + 1) * chunk_size, num_pairs)) for c in chunks]
     todo = sum(len(w) for w in work)

@@ -102,3 +102,29 @@ def test_a_cached_split_of_other_sizes_gives_advice_that_works_for_train(tmp_pat
     with pytest.raises(DatasetError, match="num_pairs=6\\); point data.root at another folder, or delete"):
         ensure_generated("quick", tmp_path / "train", "train", seed=0, workers=1, num_pairs=6)
     assert sorted(p.name for p in (tmp_path / "train").rglob("*")) == before  # the cached set is left as it was
+
+
+def test_generate_overrides_change_only_the_split_they_name(tmp_path):
+    from data_gen.store import open_native
+    from posenet_lab.data import PairDataModule
+
+    data = PairDataModule(str(tmp_path), generate="quick", generate_workers=1,
+                          num_pairs={"train": 4, "val": 4, "test": 4},
+                          generate_overrides={"train": ["data_gen.blur.adaptive=true"]})
+    data.prepare_data()
+    train = open_native(tmp_path / "train")["renders"][:]
+    val = open_native(tmp_path / "val")["renders"][:]
+    assert (val == 100).all()  # the preset's 100 renders per exposure
+    assert (train < 100).all() and (train >= 2).all()  # adaptive: fewer renders where the motion is small
+
+
+def test_bad_generate_overrides_fail_before_any_data_is_written(tmp_path):
+    from posenet_lab.data import PairDataModule
+
+    with pytest.raises(ValueError, match=r"data.generate_overrides has unknown splits \['training'\]"):
+        PairDataModule(str(tmp_path), generate="quick", generate_overrides={"training": []})
+    with pytest.raises(ValueError, match=r"data.generate_overrides.train=\['data_gen.blur.adaptiv=true'\]"):
+        PairDataModule(str(tmp_path), generate="quick", generate_overrides={"train": ["data_gen.blur.adaptiv=true"]})
+    with pytest.raises(ValueError, match="needs data.generate"):
+        PairDataModule(str(tmp_path), generate=None, generate_overrides={"train": []})
+    assert not any(tmp_path.iterdir())

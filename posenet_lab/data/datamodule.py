@@ -11,7 +11,7 @@ from torch.utils.data import DataLoader
 from .augment import build_augmentation
 from .dataset import PairDataset
 from .device_cache import CACHES, CachedBatches, DeviceCache
-from .embedded import ensure_generated
+from .embedded import ensure_generated, generate_config
 from .online import EpochSampler, OnlinePairs
 from .sampler import ChunkShuffleSampler
 
@@ -31,6 +31,8 @@ class PairDataModule(L.LightningDataModule):
         num_workers: loader processes; ``None``: every core but one.
         seed, generate_workers, num_pairs: the generated data's seed, processes and split sizes
             (``{train: N, ...}``; ``None`` keeps the preset's sizes).
+        generate_overrides: more generator settings per split, e.g. ``{train: [data_gen.blur.adaptive=true]}``
+            (adaptive render counts for the training pairs only, so that validation stays comparable).
         augment, augment_settings: photometric augmentation of the training batches on the training device
             (:mod:`posenet_lab.data.augment`; ``None``: off, as the paper).
         skip_incomplete: PoseNet_Planar pairs missing a file are left out instead of refusing the folder.
@@ -58,6 +60,7 @@ class PairDataModule(L.LightningDataModule):
         skip_incomplete: bool = False,
         cache: str = "none",
         online: dict | None = None,
+        generate_overrides: dict | None = None,
     ) -> None:
         super().__init__()
         if cache not in CACHES:
@@ -70,6 +73,15 @@ class PairDataModule(L.LightningDataModule):
         self.batch_size, self.pin_memory, self.seed = int(batch_size), pin_memory, int(seed)
         self.num_workers = max(0, (os.cpu_count() or 1) - 1) if num_workers is None else int(num_workers)
         self.generate_workers, self.num_pairs = generate_workers, dict(num_pairs or {})
+        self.generate_overrides = {k: list(v) for k, v in dict(generate_overrides or {}).items()}
+        unknown = sorted(set(self.generate_overrides) - set(SPLITS))
+        if unknown:
+            raise ValueError(f"data.generate_overrides has unknown splits {unknown}; expected some of {list(SPLITS)}")
+        if self.generate_overrides and generate is None:
+            raise ValueError("data.generate_overrides needs data.generate (a data_gen preset to override)")
+        for split, overrides in self.generate_overrides.items():  # a bad override fails here, before any work
+            generate_config(generate, self.split_root(split), split, self.seed, generate_workers,
+                            self.num_pairs.get(split), overrides)
         self.augment = build_augmentation(augment, augment_settings)  # a bad name fails here, before any work
         self.datasets: dict[str, PairDataset] = {}
         self._prepared = False
@@ -91,7 +103,7 @@ class PairDataModule(L.LightningDataModule):
                 continue  # rendered on the fly
             if self.generate is not None:
                 ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
-                                 self.num_pairs.get(split))
+                                 self.num_pairs.get(split), self.generate_overrides.get(split, ()))
             elif not path.exists():
                 raise FileNotFoundError(
                     f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "

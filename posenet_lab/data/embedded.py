@@ -5,6 +5,8 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from omegaconf import DictConfig
+
 from data_gen.config import identity, validate
 from data_gen.generate import generate
 from data_gen.store import DatasetError, open_native
@@ -13,12 +15,31 @@ from posenet_lab.configs import compose
 log = logging.getLogger(__name__)
 
 
+def generate_config(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
+                    num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The ``generate`` config of one split, checked (a bad preset or override raises, naming it)."""
+    settings = [f"data_gen={preset}", f"split={split}", f"out={out}", f"seed={seed}", "progress=true"]
+    if workers is not None:
+        settings.append(f"workers={workers}")
+    if num_pairs is not None:
+        settings.append(f"num_pairs={num_pairs}")
+    try:
+        cfg = compose("generate", settings + list(overrides))
+        validate(cfg)
+    except Exception as err:
+        if not overrides:
+            raise
+        raise ValueError(f"data.generate_overrides.{split}={list(overrides)}: {err}") from err
+    return cfg
+
+
 def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
-                     num_pairs: int | None = None) -> Path:
+                     num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
     """Generate ``data_gen=<preset>`` for ``split`` into ``out`` unless a complete copy is already there.
 
-    The generator itself keeps the cache honest: a folder made with another config is refused (with a message
-    naming it), a partial one is finished.
+    ``overrides`` are more ``generate`` settings (e.g. ``["data_gen.blur.adaptive=true"]``); they are part of the
+    data set's config hash like every other setting. The generator itself keeps the cache honest: a folder made
+    with another config is refused (with a message naming it), a partial one is finished.
     """
     out = Path(out)
     existing_hash = None
@@ -28,18 +49,14 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
         done = bool(group["done"][:].all())
     except (DatasetError, FileNotFoundError, KeyError):
         done = False
-    overrides = [f"data_gen={preset}", f"split={split}", f"out={out}", f"seed={seed}", "progress=true"]
-    if workers is not None:
-        overrides.append(f"workers={workers}")
-    if num_pairs is not None:
-        overrides.append(f"num_pairs={num_pairs}")
-    cfg = compose("generate", overrides)
+    cfg = generate_config(preset, out, split, seed, workers, num_pairs, overrides)
     _, config_hash = identity(cfg, validate(cfg))
     if existing_hash is not None and existing_hash != config_hash:
         # The generator's own advice (overwrite=true) is not a train setting: say what works here.
         raise DatasetError(
             f"{str(out)!r} holds a {split} set generated with other settings than this run asks for (data_gen="
-            f"{preset}, seed={seed}, num_pairs={num_pairs if num_pairs is not None else 'the preset split size'}); "
+            f"{preset}, seed={seed}, num_pairs={num_pairs if num_pairs is not None else 'the preset split size'}"
+            + "".join(f", {o}" for o in overrides) + "); "
             f"point data.root at another folder, or delete {str(out)!r} to have it generated anew"
         )
     if done:
