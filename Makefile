@@ -24,11 +24,12 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m posenet_lab.train experiment=quickstart
 
+# One pytest worker per core (pytest-xdist); each worker's torch gets its share of the cores (tests/conftest.py).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 test-all: $(STAMP)
-	$(BIN)/python -m pytest -q -m "slow or not slow"
+	$(BIN)/python -m pytest -q -n auto -m "slow or not slow"
 
 benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.data_gen

@@ -69,8 +69,9 @@ def latency(name: str, device: str, repeats: int, workdir: Path) -> dict:
 
     model = instantiate(compose("train", [f"model={name}"]).model).eval()
     inputs = example_inputs(model, batch=1)
-    onnx_path = export_onnx(model, workdir / f"{name}.onnx")
-    program = export_program(model, workdir / f"{name}.pt2").module()
+    exported = export_program(model, workdir / f"{name}.pt2")
+    onnx_path = export_onnx(model, workdir / f"{name}.onnx", program=exported)
+    program = exported.module()
     wanted = "CUDAExecutionProvider" if device == "cuda" else "CPUExecutionProvider"
     provider = wanted if wanted in ort.get_available_providers() else "CPUExecutionProvider"
     session = ort.InferenceSession(str(onnx_path), providers=[provider])

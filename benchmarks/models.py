@@ -115,9 +115,10 @@ def bare_blocks(model, device: str):
 def inference_forms(model, workdir: Path) -> dict:
     model = model.eval()
     inputs = example_inputs(model, batch=1)
-    program = export_program(model, workdir / "model.pt2").module()
+    exported = export_program(model, workdir / "model.pt2")
+    program = exported.module()
     traced = export_torchscript(model, workdir / "model.torchscript.pt")
-    session = onnx_session(export_onnx(model, workdir / "model.onnx"))
+    session = onnx_session(export_onnx(model, workdir / "model.onnx", program=exported))
     feeds = {name: x.numpy() for name, x in zip(("img1", "img2", "pose"), inputs)}
     return {
         "eager": lambda: model(*inputs),

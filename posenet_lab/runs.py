@@ -346,8 +346,8 @@ def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     net = net.eval().cpu()
-    onnx_path = export_onnx(net, out_dir / "model.onnx")
     program = export_program(net, out_dir / "model.pt2")
+    onnx_path = export_onnx(net, out_dir / "model.onnx", program=program)
     traced = export_torchscript(net, out_dir / "model.torchscript.pt")
     differences = max_difference(net, {"onnx": onnx_session(onnx_path), "torch_export": program,
                                        "torchscript": traced})

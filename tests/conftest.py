@@ -14,6 +14,16 @@ REPO = Path(__file__).resolve().parents[1]
 FIXTURES = Path(os.environ.get("POSENET_FIXTURES", REPO.parent / "shared" / "fixtures" / "posenet_planar"))
 
 
+def pytest_configure(config):
+    """Under pytest-xdist (``make test`` runs ``-n auto``), each worker's torch computes on its share of the cores
+    instead of every worker on all of them."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if workers > 1:
+        import torch
+
+        torch.set_num_threads(max(1, (os.cpu_count() or 1) // workers))
+
+
 @pytest.fixture
 def planar_fixture_root() -> Path:
     """The paper's three published example pairs; skipped when the shared fixtures are absent."""

@@ -40,6 +40,6 @@ def test_a_foreseen_error_is_one_line(tmp_path, module, args, message):
 
 
 def test_hydra_full_error_shows_the_traceback(tmp_path):
-    result = run_app("posenet_lab.evaluate", f"data.root={tmp_path}/nothing", "window=0",
-                     f"hydra.run.dir={tmp_path / 'hydra'}", full_error=True)
-    assert result.returncode == 1 and "Traceback" in result.stderr and "window=0" in result.stderr
+    result = run_app("data_gen.fly", f"out={tmp_path}/flight", "imu.rate_hz=-5", f"hydra.run.dir={tmp_path / 'hydra'}",
+                     full_error=True)
+    assert result.returncode == 1 and "Traceback" in result.stderr and "imu.rate_hz" in result.stderr

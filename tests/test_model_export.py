@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import onnx
 import pytest
 import torch
@@ -23,11 +24,10 @@ from posenet_lab.summary import model_names
 
 # Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
 EXPORTED = [name for name in model_names() if name not in ALIASES]
-# One config per code path the exports go through runs by default (plain, dense, residual and separable blocks,
-# shared weights, image and feature pyramids, the tilt network); the other rows, about 10 s each, are `slow`
+# One config per code path the exports go through runs by default (dense, residual and separable blocks, plain
+# ones in image and feature pyramids, the tilt network; shared weights export the same graph); the other rows, about 10 s each, are `slow`
 # (`make test-all`).
-EVERY_PATH = {"table1_row6", "table1_row2", "table1_row3", "icstn3_separable", "icstn3_share_all", "table2_row4",
-              "table2_row6", "table4_row1"}
+EVERY_PATH = {"table1_row2", "table1_row3", "icstn3_separable", "table2_row4", "table2_row6", "table4_row1"}
 
 
 @pytest.mark.parametrize(
@@ -36,11 +36,11 @@ EVERY_PATH = {"table1_row6", "table1_row2", "table1_row3", "icstn3_separable", "
 def test_exports_agree_with_eager(name, tmp_path):
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model).eval()
-    onnx_path = export_onnx(model, tmp_path / "model.onnx")
+    program = export_program(model, tmp_path / "model.pt2")
+    onnx_path = export_onnx(model, tmp_path / "model.onnx", program=program)  # as export_network does
     graph = onnx.load(str(onnx_path))
     assert any(op.domain in ("", "ai.onnx") and op.version >= 17 for op in graph.opset_import)
     assert "GridSample" in {node.op_type for node in graph.graph.node}
-    program = export_program(model, tmp_path / "model.pt2")
     traced = export_torchscript(model, tmp_path / "model.torchscript.pt")
     forms = {
         "onnx": onnx_session(onnx_path),
@@ -57,12 +57,16 @@ def test_exports_agree_with_eager(name, tmp_path):
 
 
 def test_onnx_inputs_and_outputs_are_named(tmp_path):
-    model = instantiate(compose("train", ["model=icstn3"]).model).eval()
-    session = onnx_session(export_onnx(model, tmp_path / "m.onnx"))
-    assert [i.name for i in session.get_inputs()] == ["img1", "img2", "pose"]
-    assert [o.name for o in session.get_outputs()] == ["t"]
-    assert session.get_inputs()[0].shape[1:] == [1, 224, 320]
-    assert isinstance(session.get_inputs()[0].shape[0], str)  # symbolic batch
-    out = run_onnx(session, *example_inputs(model, batch=5))
+    model = instantiate(compose("train", ["model=table1_row1"]).model).eval()  # one block: the quickest export
+    traced = onnx_session(export_onnx(model, tmp_path / "m.onnx"))
+    translated = onnx_session(export_onnx(model, tmp_path / "p.onnx", program=export_program(model, tmp_path / "m.pt2")))
+    inputs = example_inputs(model, batch=5)
+    for session in (traced, translated):  # traced from the model, or translated from its torch.export program
+        assert [i.name for i in session.get_inputs()] == ["img1", "img2", "pose"]
+        assert [o.name for o in session.get_outputs()] == ["t"]
+        assert session.get_inputs()[0].shape == ["batch", 1, 224, 320]  # the batch stays symbolic, named
+        assert session.get_outputs()[0].shape == ["batch", 3]
+    out = run_onnx(traced, *inputs)
     assert out.shape == (5, 3)
+    np.testing.assert_array_equal(run_onnx(translated, *inputs), out)
     assert ONNX_OPSET >= 17

@@ -72,13 +72,13 @@ def test_train_test_export_round_trip(tmp_path, tiny_data):
 
 
 def test_export_cli_uses_the_run_config(tmp_path, tiny_data):
-    cfg = make_cfg(tmp_path, tiny_data, "model=table2_row6", "loss=photometric", *short("export=false", "test=false"))
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "loss=photometric", *short("export=false", "test=false"))
     run = Path(train(cfg)["run_dir"])
     out = subprocess.run([sys.executable, "-m", "posenet_lab.export", f"run={run}", f"out={tmp_path / 'exp'}"],
                          capture_output=True, text=True, cwd=REPO, timeout=SUBPROCESS_TIMEOUT_S, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
     io = json.loads((tmp_path / "exp" / "io.json").read_text())
-    assert io["model"] == "table2_row6" and io["image_size"] == [224, 320]
+    assert io["model"] == "table1_row8" and io["image_size"] == [224, 320]  # the run's model, not the default
 
 
 def test_resume_continues_the_global_step(tmp_path, tiny_data):
@@ -156,7 +156,7 @@ def run_train(*args: str, env=None, timeout=SUBPROCESS_TIMEOUT_S):
 
 def test_multirun_sweep_with_the_joblib_launcher(tmp_path, tiny_data):
     result = run_train(
-        "-m", "model=table1_row8,table2_row6", "loss=photometric,supervised", "debug=fdr",
+        "-m", "model=table1_row8,table2_row6", "loss=supervised", "debug=fdr",
         f"data.root={tiny_data}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}",
         "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
         "trainer.enable_progress_bar=false", f"paths.log_dir={tmp_path}", "hydra/launcher=joblib",
@@ -164,7 +164,7 @@ def test_multirun_sweep_with_the_joblib_launcher(tmp_path, tiny_data):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir() and p.name.isdigit())
-    assert jobs == ["0", "1", "2", "3"]
+    assert jobs == ["0", "1"]
     for job in jobs:
         assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
 

@@ -18,7 +18,7 @@ from posenet_lab.configs import compose
 from posenet_lab.losses import SupervisedNLLLoss, TrainingBatch
 from posenet_lab.metrics.uncertainty import interval_halfwidth, uncertainty_metrics
 from posenet_lab.models import ModelConfigError
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.export import example_inputs, export_onnx
 from posenet_lab.models.uncertainty import LOG_SCALE_MAX, LOG_SCALE_MIN, GaussianScale, LaplaceScale
 from posenet_lab.runs import export_network, write_config
 
@@ -89,10 +89,8 @@ def test_a_model_without_the_head_exports_exactly_as_before(tmp_path):
     torch.manual_seed(0)
     without_key = instantiate(OmegaConf.create(container)).eval()
     assert list(with_key.state_dict()) == list(without_key.state_dict())
-    graphs = []
-    for name, net in (("a", with_key), ("b", without_key)):
-        export_network(net, tmp_path / name)
-        graphs.append(onnx.load(str(tmp_path / name / "model.onnx")).graph)
+    graphs = [onnx.load(str(export_onnx(net, tmp_path / f"{name}.onnx"))).graph
+              for name, net in (("a", with_key), ("b", without_key))]
     for part in ("input", "output"):
         assert [v.SerializeToString() for v in getattr(graphs[0], part)] == \
             [v.SerializeToString() for v in getattr(graphs[1], part)]

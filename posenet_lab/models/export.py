@@ -43,13 +43,18 @@ def export_program(model: nn.Module, path: str | Path) -> torch.export.ExportedP
     return program
 
 
-def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET) -> Path:
-    """Export to ONNX (``GridSample`` needs opset >= 16) with a dynamic batch; returns the path."""
+def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET,
+                program: torch.export.ExportedProgram | None = None) -> Path:
+    """Export to ONNX (``GridSample`` needs opset >= 16) with a dynamic batch; returns the path.
+
+    ``program``: ``model`` already ``torch.export``-ed (:func:`export_program`), translated instead of tracing the
+    model again (the same graph, inputs and outputs; the trace is a third of the ONNX export's time).
+    """
     model = model.eval()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        program = torch.onnx.export(
-            model,
+        onnx_program = torch.onnx.export(
+            model if program is None else program,
             example_inputs(model),
             dynamo=True,
             input_names=list(INPUT_NAMES),
@@ -58,7 +63,7 @@ def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET) -> 
             opset_version=opset,
             verbose=False,
         )
-    program.save(str(path))
+    onnx_program.save(str(path))
     return Path(path)
 
 
