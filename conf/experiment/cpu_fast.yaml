@@ -10,6 +10,7 @@
 #     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
 #     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors;
 #   - lr 1e-3 (cpu_reference: 5e-4) ramped up over 250 steps and annealed by a cosine per step over the run;
+#   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
 #     steps; the geometry stays float32), float32 elsewhere, where bf16 is 3-8x slower
 #     (posenet_lab/precision.py).
@@ -24,8 +25,12 @@ tags: [cpu_fast]
 data:
   root: ${paths.data_dir}/cpu_fast
   target: mid
-  num_workers: 1
+  num_workers: 0  # with cache=device the batches are drawn from memory; a loader process would only compete for a core
+  cache: device   # every split held as uint8 tensors (18,000 training pairs: 2.6 GB)
   num_pairs: {train: 18000, val: 2000, test: 2000}
+  # The training pairs with adaptive render counts (2.7x faster to generate; PSNR >= 49.8 dB against 100 renders,
+  # python -m benchmarks.data_gen); validation and test keep the preset's 100 renders, so they stay cpu_reference's.
+  generate_overrides: {train: [data_gen.blur.adaptive=true]}
 optimizer:
   lr: 1.0e-3
   warmup_steps: 250
