@@ -1,6 +1,7 @@
 # @package _global_
-# Towards cpu_reference's quality in half its time on 2 cores (issue 14), not there yet: val EPE 0.0193 in 30.8 min
-# in all (cpu_reference: 0.0177 in 69 min), with median errors twice cpu_reference's (README, "Training and
+# Towards cpu_reference's quality in half its time on 2 cores (issue 14), not there yet: val EPE 0.0179 in 38.2 min
+# on a 2-core AMD EPYC with AVX512-BF16 (an earlier Intel run, before the adaptive training renders: 0.0193 in 30.8
+# min; cpu_reference: 0.0177 in 69 min there), with median errors 2-3x cpu_reference's (README, "Training and
 # evaluation"). The same network, labels and validation set (the val split is generated from the same seed and size,
 # so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 18,000 training pairs for 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs about what one
