@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import onnx
 import pytest
@@ -10,6 +12,7 @@ from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
 from posenet_lab.models.export import (
+    EXPORTER_LOGGERS,
     ONNX_OPSET,
     example_inputs,
     export_onnx,
@@ -56,7 +59,8 @@ def test_exports_agree_with_eager(name, tmp_path):
     assert program is not None and traced is not None
 
 
-def test_onnx_inputs_and_outputs_are_named(tmp_path):
+def test_onnx_inputs_and_outputs_are_named(tmp_path, caplog):
+    caplog.set_level(logging.INFO)  # as under Hydra's logging
     model = instantiate(compose("train", ["model=table1_row1"]).model).eval()  # one block: the quickest export
     traced = onnx_session(export_onnx(model, tmp_path / "m.onnx"))
     translated = onnx_session(export_onnx(model, tmp_path / "p.onnx", program=export_program(model, tmp_path / "m.pt2")))
@@ -69,4 +73,7 @@ def test_onnx_inputs_and_outputs_are_named(tmp_path):
     out = run_onnx(traced, *inputs)
     assert out.shape == (5, 3)
     np.testing.assert_array_equal(run_onnx(translated, *inputs), out)
+    # The exporter's per-pass INFO lines stay out of a run's log, and its loggers' levels are left as they were.
+    assert not [r for r in caplog.records if r.name.startswith(EXPORTER_LOGGERS) and r.levelno < logging.WARNING]
+    assert all(logging.getLogger(name).level == logging.NOTSET for name in EXPORTER_LOGGERS)
     assert ONNX_OPSET >= 17

@@ -7,6 +7,8 @@ of ``model.output_names``) with a dynamic batch ``B``.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import warnings
 from pathlib import Path
 
@@ -18,6 +20,22 @@ from posenet_lab.geometry import make_homo8
 
 INPUT_NAMES = ("img1", "img2", "pose")
 ONNX_OPSET = 18
+# The ONNX exporter's graph passes log every step at INFO (a hundred lines per export under Hydra's logging).
+EXPORTER_LOGGERS = ("onnx_ir", "onnxscript")
+
+
+@contextlib.contextmanager
+def _quiet_exporter_logs():
+    """The exporter's own loggers at WARNING for the duration; their levels as they were afterwards."""
+    loggers = [logging.getLogger(name) for name in EXPORTER_LOGGERS]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(max(logger.getEffectiveLevel(), logging.WARNING))
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
 
 
 def example_inputs(model: nn.Module, batch: int = 2, seed: int = 0) -> tuple[Tensor, Tensor, Tensor]:
@@ -51,7 +69,7 @@ def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET,
     model again (the same graph, inputs and outputs; the trace is a third of the ONNX export's time).
     """
     model = model.eval()
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _quiet_exporter_logs():
         warnings.simplefilter("ignore")
         onnx_program = torch.onnx.export(
             model if program is None else program,
