@@ -66,7 +66,8 @@ def export_onnx(model: nn.Module, path: str | Path, opset: int = ONNX_OPSET,
     """Export to ONNX (``GridSample`` needs opset >= 16) with a dynamic batch; returns the path.
 
     ``program``: ``model`` already ``torch.export``-ed (:func:`export_program`), translated instead of tracing the
-    model again (the same graph, inputs and outputs; the trace is a third of the ONNX export's time).
+    model again (the same graph, inputs and outputs; for table1_row8 on 2 cores the ONNX step took 4.7 s after a
+    2.2 s ``torch.export`` instead of 12.1 s on its own).
     """
     model = model.eval()
     with warnings.catch_warnings(), _quiet_exporter_logs():
