@@ -10,7 +10,8 @@ pin_memory: false
 seed: 0
 generate_workers: null   # generator processes (null: every core)
 num_pairs: null          # {train: N, val: N, test: N} to change the preset's split sizes
-generate_overrides: null # {split: [generator settings]}, e.g. {train: [data_gen.blur.adaptive=true]}
+generate_overrides: null # {split: [generator settings]}; on the command line quoted:
+                         # 'data.generate_overrides={train: ["data_gen.blur.adaptive=true"]}'
 augment: null            # photometric augmentation on the training device: null | camera (posenet_lab.data.augment)
 augment_settings: null   # e.g. {gamma: [0.8, 1.25], noise_std: 0.01}
 skip_incomplete: false   # posenet_planar: leave out pairs missing a file (default: refuse the folder, naming it)
