@@ -16,8 +16,9 @@ log = logging.getLogger(__name__)
 
 
 def generate_config(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
-                    num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
-    """The ``generate`` config of one split, checked (a bad preset or override raises, naming it)."""
+                    num_pairs: int | None = None,
+                    overrides: list[str] | tuple[str, ...] = ()) -> tuple[DictConfig, int]:
+    """The ``generate`` config of one split, checked (a bad preset or override raises, naming it), and its pairs."""
     settings = [f"data_gen={preset}", f"split={split}", f"out={out}", f"seed={seed}", "progress=true"]
     if workers is not None:
         settings.append(f"workers={workers}")
@@ -25,12 +26,12 @@ def generate_config(preset: str, out: str | Path, split: str, seed: int = 0, wor
         settings.append(f"num_pairs={num_pairs}")
     try:
         cfg = compose("generate", settings + list(overrides))
-        validate(cfg)
+        pairs = validate(cfg)
     except Exception as err:
         if not overrides:
             raise
         raise ValueError(f"data.generate_overrides.{split}={list(overrides)}: {err}") from err
-    return cfg
+    return cfg, pairs
 
 
 def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
@@ -49,8 +50,8 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
         done = bool(group["done"][:].all())
     except (DatasetError, FileNotFoundError, KeyError):
         done = False
-    cfg = generate_config(preset, out, split, seed, workers, num_pairs, overrides)
-    _, config_hash = identity(cfg, validate(cfg))
+    cfg, pairs = generate_config(preset, out, split, seed, workers, num_pairs, overrides)
+    _, config_hash = identity(cfg, pairs)
     if existing_hash is not None and existing_hash != config_hash:
         # The generator's own advice (overwrite=true) is not a train setting: say what works here.
         raise DatasetError(
