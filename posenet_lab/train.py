@@ -188,7 +188,7 @@ def train(cfg: DictConfig) -> dict:
         logger.log_hyperparams(hparams)
 
     if trainer.is_global_zero:
-        datamodule.prepare_data()
+        datamodule.prepare_data("fit")  # the test split is generated (if it is) when trainer.test begins
     datamodule.setup("fit")
     check_image_size(datamodule.datasets["train"].image_hw, net, f"data.root={cfg.data.root}")
 

@@ -16,6 +16,7 @@ from .online import EpochSampler, OnlinePairs
 from .sampler import ChunkShuffleSampler
 
 SPLITS = ("train", "val", "test")
+STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
 
 
 class PairDataModule(L.LightningDataModule):
@@ -84,7 +85,8 @@ class PairDataModule(L.LightningDataModule):
                             self.num_pairs.get(split), overrides)
         self.augment = build_augmentation(augment, augment_settings)  # a bad name fails here, before any work
         self.datasets: dict[str, PairDataset] = {}
-        self._prepared = False
+        self._checked = False
+        self._prepared: set[str] = set()
         self.skip_incomplete = bool(skip_incomplete)
         self.cache = cache
         self.caches: dict[str, DeviceCache] = {}
@@ -94,22 +96,41 @@ class PairDataModule(L.LightningDataModule):
     def split_root(self, split: str) -> Path:
         return self.root / split
 
-    def prepare_data(self) -> None:
-        if self._prepared:  # the training app prepares before fitting (to check sizes); Lightning asks again
-            return
-        for split in SPLITS:
-            path = self.split_root(split)
-            if split == "train" and self.online_pairs is not None:
-                continue  # rendered on the fly
-            if self.generate is not None:
-                ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
-                                 self.num_pairs.get(split), self.generate_overrides.get(split, ()))
-            elif not path.exists():
-                raise FileNotFoundError(
-                    f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "
-                    "generate it with python -m data_gen.generate or point data.root at your data"
-                )
-        self._prepared = True
+    def prepare_data(self, stage: str | None = None) -> None:
+        """Check every split, then generate (or find) the splits ``stage`` reads.
+
+        ``stage`` is ``fit``, ``validate``, ``test`` or ``predict``; ``None`` asks the attached trainer which
+        stage it is running (Lightning calls this hook before each), or means every split without one. The first
+        call checks every split before any is generated (a bad generator setting, a folder made with other
+        settings or a missing real-data folder fails before training starts); a generated split is then written
+        when a stage first reads it, so the test split is generated when the test stage begins, after training,
+        and does not delay the first validated network.
+        """
+        if stage is None and self.trainer is not None and self.trainer.state.fn is not None:
+            stage = self.trainer.state.fn.value
+        if stage is not None and stage not in STAGE_SPLITS:
+            raise ValueError(f"stage {stage!r} is unknown; expected one of {list(STAGE_SPLITS)} or None")
+        if not self._checked:
+            for split in SPLITS:
+                self._prepare_split(split, check_only=True)
+            self._checked = True
+        for split in STAGE_SPLITS[stage] if stage else SPLITS:
+            if split not in self._prepared:
+                self._prepare_split(split, check_only=False)
+                self._prepared.add(split)
+
+    def _prepare_split(self, split: str, check_only: bool) -> None:
+        path = self.split_root(split)
+        if split == "train" and self.online_pairs is not None:
+            return  # rendered on the fly
+        if self.generate is not None:
+            ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
+                             self.num_pairs.get(split), self.generate_overrides.get(split, ()), check_only=check_only)
+        elif not path.exists():
+            raise FileNotFoundError(
+                f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "
+                "generate it with python -m data_gen.generate or point data.root at your data"
+            )
 
     def setup(self, stage: str | None = None) -> None:
         wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}

@@ -35,12 +35,15 @@ def generate_config(preset: str, out: str | Path, split: str, seed: int = 0, wor
 
 
 def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
-                     num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
+                     num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = (),
+                     check_only: bool = False) -> Path:
     """Generate ``data_gen=<preset>`` for ``split`` into ``out`` unless a complete copy is already there.
 
     ``overrides`` are more ``generate`` settings (e.g. ``["data_gen.blur.adaptive=true"]``); they are part of the
     data set's config hash like every other setting. The generator itself keeps the cache honest: a folder made
-    with another config is refused (with a message naming it), a partial one is finished.
+    with another config is refused (with a message naming it), a partial one is finished. ``check_only``: raise
+    as above for a bad config or a foreign folder, but generate nothing (a data module checks every split before
+    its first stage, and generates each split when a stage first reads it).
     """
     out = Path(out)
     existing_hash = None
@@ -60,7 +63,7 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
             + "".join(f", {o}" for o in overrides) + "); "
             f"point data.root at another folder, or delete {str(out)!r} to have it generated anew"
         )
-    if done:
+    if done or check_only:
         return out
     log.info("generating data_gen=%s split=%s into %s (cached for later runs)", preset, split, out)
     generate(cfg)
