@@ -28,7 +28,7 @@ data:
   target: mid
   num_workers: 0  # with cache=device the batches are drawn from memory; a loader process would only compete for a core
   cache: device   # every split held as uint8 tensors (18,000 training pairs: 2.6 GB)
-  num_pairs: {train: 18000, val: 2000, test: 2000}
+  num_pairs: {train: 21000, val: 2000, test: 2000}
   # The training pairs with adaptive render counts (2.7x faster to generate; PSNR >= 49.8 dB against 100 renders,
   # python -m benchmarks.data_gen); validation and test keep the preset's 100 renders, so they stay cpu_reference's.
   generate_overrides: {train: [data_gen.blur.adaptive=true]}
