@@ -224,6 +224,23 @@ def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
         assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
 
 
+def test_stop_at_target_ends_training_at_the_first_validation_that_reaches_it(tmp_path, tiny_data):
+    settings = ["model=table1_row8", "callbacks=[no_progress,stop_at_target]", "trainer.max_epochs=3",
+                "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "export=false", "test=false"]
+    reached = train(make_cfg(tmp_path / "a", tiny_data, *settings, "callbacks.stop_at_target.stopping_threshold=10"))
+    assert reached["global_step"] == 2  # every val/epe is below 10: stopped after the first epoch, not 3
+    never = train(make_cfg(tmp_path / "b", tiny_data, *settings, "callbacks.stop_at_target.stopping_threshold=0"))
+    assert never["global_step"] == 6  # not reached: every epoch runs
+    assert compose("train", ["experiment=cpu_fast"]).callbacks.stop_at_target.stopping_threshold == 0.0177
+
+
+def test_stop_at_target_without_a_threshold_fails_before_any_work(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "callbacks=[no_progress,stop_at_target]", *short())
+    with pytest.raises(Exception, match="stopping_threshold"):
+        train(cfg)
+    assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
+
+
 def test_bf16_autocast_trains(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=pyramid4", "trainer.precision=bf16-mixed", "debug=fdr")
     result = train(cfg)

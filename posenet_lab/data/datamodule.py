@@ -133,8 +133,7 @@ class PairDataModule(L.LightningDataModule):
             )
 
     def setup(self, stage: str | None = None) -> None:
-        wanted = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
-        for split in wanted.get(stage, SPLITS) if stage else SPLITS:
+        for split in STAGE_SPLITS.get(stage, SPLITS) if stage else SPLITS:
             if split == "train" and self.online_pairs is not None:
                 self.datasets[split] = self.online_pairs
             elif split not in self.datasets:
