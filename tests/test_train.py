@@ -226,10 +226,13 @@ def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
 
 def test_stop_at_target_ends_training_at_the_first_validation_that_reaches_it(tmp_path, tiny_data):
     settings = ["model=table1_row8", "callbacks=[no_progress,stop_at_target]", "trainer.max_epochs=3",
-                "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "export=false", "test=false"]
+                "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "trainer.limit_test_batches=1",
+                "export=false"]
     reached = train(make_cfg(tmp_path / "a", tiny_data, *settings, "callbacks.stop_at_target.stopping_threshold=10"))
     assert reached["global_step"] == 2  # every val/epe is below 10: stopped after the first epoch, not 3
-    never = train(make_cfg(tmp_path / "b", tiny_data, *settings, "callbacks.stop_at_target.stopping_threshold=0"))
+    assert "test/epe" in reached["metrics"]  # the best checkpoint (with the callback's state) is tested as usual
+    never = train(make_cfg(tmp_path / "b", tiny_data, *settings, "test=false",
+                           "callbacks.stop_at_target.stopping_threshold=0"))
     assert never["global_step"] == 6  # not reached: every epoch runs
     assert compose("train", ["experiment=cpu_fast"]).callbacks.stop_at_target.stopping_threshold == 0.0177
 
