@@ -2,7 +2,8 @@
 # cpu_reference's quality in about half its time on 2 cores (issue 14), measured as time to quality (MLPerf's rule:
 # training stops at the first validation at or below cpu_reference's val EPE, 0.0177; callbacks/stop_at_target.yaml).
 # On a 2-core AMD EPYC with AVX512-BF16 (2026-12-19): val EPE 0.0175 reached 32.8 min after the command, data
-# generation included (README, "Training and evaluation", with the cpu_reference run of the same machine and day).
+# generation included; cpu_reference, the same machine and evening: 0.0177 first reached after 67.8 min (0.48x;
+# one run each, README, "Training and evaluation").
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
