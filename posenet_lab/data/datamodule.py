@@ -6,12 +6,13 @@ import os
 from pathlib import Path
 
 import lightning as L
+from omegaconf import DictConfig
 from torch.utils.data import DataLoader
 
 from .augment import build_augmentation
 from .dataset import PairDataset
 from .device_cache import CACHES, CachedBatches, DeviceCache
-from .embedded import ensure_generated, generate_config
+from .embedded import generate_config, generate_pending, pending_generation
 from .online import EpochSampler, OnlinePairs
 from .sampler import ChunkShuffleSampler
 
@@ -85,8 +86,7 @@ class PairDataModule(L.LightningDataModule):
                             self.num_pairs.get(split), overrides)
         self.augment = build_augmentation(augment, augment_settings)  # a bad name fails here, before any work
         self.datasets: dict[str, PairDataset] = {}
-        self._checked = False
-        self._prepared: set[str] = set()
+        self._to_generate: dict[str, DictConfig] | None = None  # after the first check: the splits left to generate
         self.skip_incomplete = bool(skip_incomplete)
         self.cache = cache
         self.caches: dict[str, DeviceCache] = {}
@@ -110,27 +110,28 @@ class PairDataModule(L.LightningDataModule):
             stage = self.trainer.state.fn.value
         if stage is not None and stage not in STAGE_SPLITS:
             raise ValueError(f"stage {stage!r} is unknown; expected one of {list(STAGE_SPLITS)} or None")
-        if not self._checked:
-            for split in SPLITS:
-                self._prepare_split(split, check_only=True)
-            self._checked = True
+        if self._to_generate is None:
+            checked = {split: self._check_split(split) for split in SPLITS}
+            self._to_generate = {split: cfg for split, cfg in checked.items() if cfg is not None}
         for split in STAGE_SPLITS[stage] if stage else SPLITS:
-            if split not in self._prepared:
-                self._prepare_split(split, check_only=False)
-                self._prepared.add(split)
+            if split in self._to_generate:
+                generate_pending(self._to_generate[split])
+                del self._to_generate[split]  # only once it is complete: a failed split is tried again
 
-    def _prepare_split(self, split: str, check_only: bool) -> None:
+    def _check_split(self, split: str) -> DictConfig | None:
+        """The generator config of a split still to generate, else ``None``; raises for a bad or missing one."""
         path = self.split_root(split)
         if split == "train" and self.online_pairs is not None:
-            return  # rendered on the fly
+            return None  # rendered on the fly
         if self.generate is not None:
-            ensure_generated(self.generate, path, split, self.seed, self.generate_workers,
-                             self.num_pairs.get(split), self.generate_overrides.get(split, ()), check_only=check_only)
-        elif not path.exists():
+            return pending_generation(self.generate, path, split, self.seed, self.generate_workers,
+                                      self.num_pairs.get(split), self.generate_overrides.get(split, ()))
+        if not path.exists():
             raise FileNotFoundError(
                 f"data set folder {str(path)!r} does not exist (data.root={str(self.root)!r}, split {split!r}); "
                 "generate it with python -m data_gen.generate or point data.root at your data"
             )
+        return None
 
     def setup(self, stage: str | None = None) -> None:
         for split in STAGE_SPLITS.get(stage, SPLITS) if stage else SPLITS:

@@ -34,16 +34,15 @@ def generate_config(preset: str, out: str | Path, split: str, seed: int = 0, wor
     return cfg, pairs
 
 
-def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
-                     num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = (),
-                     check_only: bool = False) -> Path:
-    """Generate ``data_gen=<preset>`` for ``split`` into ``out`` unless a complete copy is already there.
+def pending_generation(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
+                       num_pairs: int | None = None,
+                       overrides: list[str] | tuple[str, ...] = ()) -> DictConfig | None:
+    """The checked ``generate`` config of ``split`` if ``out`` still needs generating; ``None`` if a complete copy
+    is already there.
 
     ``overrides`` are more ``generate`` settings (e.g. ``["data_gen.blur.adaptive=true"]``); they are part of the
-    data set's config hash like every other setting. The generator itself keeps the cache honest: a folder made
-    with another config is refused (with a message naming it), a partial one is finished. ``check_only``: raise
-    as above for a bad config or a foreign folder, but generate nothing (a data module checks every split before
-    its first stage, and generates each split when a stage first reads it).
+    data set's config hash like every other setting. Raises for a bad setting (naming it) and for a folder made
+    with another config (a partial one with this config is returned, to be finished).
     """
     out = Path(out)
     existing_hash = None
@@ -63,8 +62,23 @@ def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, wo
             + "".join(f", {o}" for o in overrides) + "); "
             f"point data.root at another folder, or delete {str(out)!r} to have it generated anew"
         )
-    if done or check_only:
-        return out
-    log.info("generating data_gen=%s split=%s into %s (cached for later runs)", preset, split, out)
+    return None if done else cfg
+
+
+def generate_pending(cfg: DictConfig) -> None:
+    """Generate a split :func:`pending_generation` returned."""
+    log.info("generating data_gen=%s split=%s into %s (cached for later runs)", cfg.data_gen.get("name"), cfg.split, cfg.out)
     generate(cfg)
-    return out
+
+
+def ensure_generated(preset: str, out: str | Path, split: str, seed: int = 0, workers: int | None = None,
+                     num_pairs: int | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
+    """Generate ``data_gen=<preset>`` for ``split`` into ``out`` unless a complete copy is already there.
+
+    The generator keeps the cache honest: a folder made with another config is refused (with a message naming
+    it), a partial one is finished (:func:`pending_generation`).
+    """
+    cfg = pending_generation(preset, out, split, seed, workers, num_pairs, overrides)
+    if cfg is not None:
+        generate_pending(cfg)
+    return Path(out)
