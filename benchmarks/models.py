@@ -11,7 +11,9 @@ Each figure is printed next to a reference measured in the same run: the same bl
 connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
 With ``--published DIR`` (a checkout of github.com/tudelft/PoseNet_Planar), the paper's own implementation of
 Table I row 6 and Table II rows 4 and 6 is timed in the same run on the same inputs (``benchmarks/published.py``),
-right after ours, and the ratios are printed. On a CUDA machine the GPU figures are added. Both run with glibc's
+its steps and ours in turn (one of each per repeat, so that the machine's drift within the run reaches both alike),
+and the ratios are printed: float32 against its float32, and our bf16-autocast step (what training uses where the
+CPU computes bf16 natively) against the same. On a CUDA machine the GPU figures are added. Both run with glibc's
 malloc keeping freed memory, as training does (``keep_freed_memory``; ``--default-malloc`` leaves it as it is).
 """
 
@@ -19,19 +21,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import tempfile
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
 from hydra.utils import instantiate
 
+from benchmarks.timing import interleaved_median_ms, median_ms
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.configs import compose
 from posenet_lab.geometry import with_translation
 from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
 from posenet_lab.models.layers import space_to_depth_training
+from posenet_lab.precision import native_bf16
 from posenet_lab.training import PoseNetModule
 from posenet_lab.models.export import (
     example_inputs,
@@ -43,17 +46,6 @@ from posenet_lab.models.export import (
 
 PAPER_ROWS = [f"table1_row{i}" for i in range(1, 9)] + [f"table2_row{i}" for i in range(1, 7)]
 PAPER_ROWS += ["table4_row1", "table4_row2"]
-
-
-def median_ms(fn, repeats: int, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1000 * statistics.median(times)
 
 
 def training_batch(model, pairs: int = 16, device="cpu"):
@@ -128,8 +120,10 @@ def inference_forms(model, workdir: Path) -> dict:
     }
 
 
-def bench_published(published, name: str, model, batch, repeats: int) -> dict:
-    """The published implementation of row ``name`` on the same inputs as ours (CPU), or ``{}``."""
+def published_forms(published, name: str, model, batch) -> dict[str, Callable]:
+    """The published implementation of row ``name`` (CPU): its training step on ``batch``, the batch ours trains on,
+    and a maker of its batch-1 inference on the inputs ours is timed on (which puts its network in eval mode: make
+    it once the training steps are timed); ``{}`` for a row it does not implement."""
     from benchmarks import published as paper_code
 
     torch.manual_seed(0)
@@ -140,29 +134,38 @@ def bench_published(published, name: str, model, batch, repeats: int) -> dict:
     data = PoseNetModule.training_batch({"img1": batch[0], "img2": batch[1], "homo8": batch[2]}, bidirectional=True)
     half = len(batch[0])
     inputs = (data.img1[:half], data.img2[:half], data.pose_input[:half], data.pose_input[half:])
-    row = {"published_train_step_ms": median_ms(paper_code.make_step(published, net, inputs), repeats)}
-    one = example_inputs(model, batch=1)
-    row["published_infer_ms"] = median_ms(paper_code.make_inference(net, one), 20 * repeats, warmup=5)
-    return row
+    return {"train_step": paper_code.make_step(published, net, inputs),
+            "make_infer": lambda: paper_code.make_inference(net, example_inputs(model, batch=1))}
 
 
 def bench_row(name: str, repeats: int, devices: list[str], published=None) -> dict:
+    """One row's figures. The published implementation's training step and inference (``published``: its
+    modules, :func:`benchmarks.published.load`) are timed in turn with ours (:func:`interleaved_median_ms`)."""
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model)
     row: dict = {"model": name}
+    cpu_batch = training_batch(model)
+    theirs = {} if published is None else published_forms(published, name, model, cpu_batch)
     for device in devices:
         model = model.to(device).train()
-        batch = training_batch(model, device=device)
+        batch = cpu_batch if device == "cpu" else training_batch(model, device=device)
         prefix = "" if device == "cpu" else "cuda_"
-        row[prefix + "train_step_ms"] = median_ms(make_step(model, batch, False, device), repeats)
-        row[prefix + "train_step_bf16_ms"] = median_ms(make_step(model, batch, True, device), repeats)
+        steps = {"train_step": make_step(model, batch, False, device),
+                 "train_step_bf16": make_step(model, batch, True, device)}
+        if device == "cpu" and theirs:
+            steps["published_train_step"] = theirs["train_step"]
+        for key, ms in interleaved_median_ms(steps, repeats, device, warmup=2).items():
+            row[(prefix if key.startswith("train") else "") + key + "_ms"] = ms
         with space_to_depth_training(False):
             row[prefix + "train_step_plain_conv_ms"] = median_ms(make_step(model, batch, False, device), repeats)
         row[prefix + "bare_blocks_ms"] = median_ms(bare_blocks(model, device), repeats)
     model = model.cpu()
     with tempfile.TemporaryDirectory() as tmp, torch.inference_mode():
-        for form, fn in inference_forms(model, Path(tmp)).items():
-            row[f"infer_{form}_ms"] = median_ms(fn, 20 * repeats, warmup=5)
+        forms = {f"infer_{form}": fn for form, fn in inference_forms(model, Path(tmp)).items()}
+        if theirs:
+            forms["published_infer"] = theirs["make_infer"]()
+        for key, ms in interleaved_median_ms(forms, repeats, warmup=5, block=20).items():
+            row[key + "_ms"] = ms
     if "cuda" in devices:
         model = model.cuda().eval()
         inputs = [x.cuda() for x in example_inputs(model, batch=1)]
@@ -173,8 +176,6 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None) -> di
 
         with torch.inference_mode():
             row["cuda_infer_eager_ms"] = median_ms(gpu_infer, 20 * repeats, warmup=10)
-    if published is not None:
-        row.update(bench_published(published, name, model.cpu(), training_batch(model), repeats))
     return row
 
 
@@ -229,12 +230,14 @@ def main() -> None:
               f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
     print()
     print(table(rows))
+    bf16 = "native on this CPU" if native_bf16("cpu") else "emulated on this CPU: training uses float32 here"
     for r in rows:
         if "published_train_step_ms" in r:
             best = min(r[k] for k in r if k.startswith("infer_"))
             print(f"{r['model']}: training step {r['train_step_ms'] / r['published_train_step_ms']:.2f}x the published "
-                  f"implementation's in this run (target <= 0.5), fastest batch-1 inference "
-                  f"{best / r['published_infer_ms']:.2f}x")
+                  f"implementation's in this run, timed in turn (target <= 0.5; under bf16 autocast "
+                  f"{r['train_step_bf16_ms'] / r['published_train_step_ms']:.2f}x, bf16 {bf16}), fastest batch-1 "
+                  f"inference {best / r['published_infer_ms']:.2f}x")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=2) + "\n")

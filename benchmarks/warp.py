@@ -16,13 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import torch
 
+from benchmarks.timing import interleaved_median_ms
 from posenet_lab.geometry import (
     IMAGE_HEIGHT,
     IMAGE_WIDTH,
@@ -36,28 +35,6 @@ from posenet_lab.geometry import (
 DEG = math.pi / 180
 # Half-widths of the homo8 of one pair of the paper's envelope: tilt, relative rotation, distance-scaled translation.
 ENVELOPE = [25 * DEG, 25 * DEG, 5 * DEG, 5 * DEG, 10 * DEG, 0.3, 0.3, 0.15]
-
-
-def sync(device: torch.device) -> None:
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-
-
-def interleaved_median_ms(fns: dict[str, Callable[[], None]], repeats: int, device: torch.device,
-                          warmup: int = 3) -> dict[str, float]:
-    """Median wall time (ms) of each function, the functions run in turn within every repeat."""
-    for fn in fns.values():
-        for _ in range(warmup):
-            fn()
-    sync(device)
-    times: dict[str, list[float]] = {name: [] for name in fns}
-    for _ in range(repeats):
-        for name, fn in fns.items():
-            start = time.perf_counter()
-            fn()
-            sync(device)
-            times[name].append(time.perf_counter() - start)
-    return {name: 1000 * statistics.median(t) for name, t in times.items()}
 
 
 def inputs(batch: int, device: torch.device, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:

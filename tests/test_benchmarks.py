@@ -59,3 +59,38 @@ def test_the_published_implementation_builds_and_steps_each_row():
         before = [p.detach().clone() for p in net.parameters()]
         published.make_step(modules, net, (data.img1[:2], data.img2[:2], data.pose_input[:2], data.pose_input[2:]))()
         assert any(not torch.equal(a, b) for a, b in zip(before, net.parameters()))  # Adam moved the weights
+
+
+def test_interleaved_timing_runs_the_functions_in_turn_in_blocks():
+    from benchmarks.timing import interleaved_median_ms
+
+    calls = []
+    fns = {name: (lambda name=name: calls.append(name)) for name in ("ours", "theirs")}
+    medians = interleaved_median_ms(fns, repeats=2, warmup=1, block=3)
+    assert set(medians) == {"ours", "theirs"} and all(ms >= 0 for ms in medians.values())
+    timed = calls[2:]  # after one warm-up call each
+    assert timed == ["ours"] * 3 + ["theirs"] * 3 + ["ours"] * 3 + ["theirs"] * 3
+
+
+def test_models_benchmark_times_the_published_steps_in_turn_with_ours_then_its_inference(monkeypatch):
+    """``bench_row`` with a stand-in for the published implementation: its training step is timed in the same
+    repeats as ours, and its inference is made (which puts the published network in eval mode) only afterwards."""
+    from benchmarks import models
+
+    events = []
+
+    def fake_forms(published, name, model, batch):
+        assert published == "checkout" and name == "table2_row6" and batch[0].shape == (16, 1, 224, 320)
+
+        def make_infer():
+            events.append("make_infer")
+            return lambda: events.append("infer")
+
+        return {"train_step": lambda: events.append("step"), "make_infer": make_infer}
+
+    monkeypatch.setattr(models, "published_forms", fake_forms)
+    row = models.bench_row("table2_row6", repeats=1, devices=["cpu"], published="checkout")
+    assert events.index("make_infer") == events.count("step") == 2 + 1  # two warm-up steps and one timed
+    assert events.count("infer") == 5 + 20  # warm-up, then one block of 20
+    assert row["published_train_step_ms"] >= 0 and row["published_infer_ms"] >= 0
+    assert {"train_step_ms", "train_step_bf16_ms", "infer_onnxruntime_ms", "infer_torchscript_ms"} <= set(row)
