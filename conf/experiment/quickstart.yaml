@@ -7,7 +7,8 @@
 # epochs (optimizer.warmup_steps) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
 # Measured, seeds 0/1/2 (val EPE / zero's), Intel machine: torch 2.13.0 0.406 / 0.433 / 0.443, torch 2.14.1
 # 0.427 / 0.514 / 0.433; AMD machine, with the faster step (space-to-depth, planar sampling grid): 0.422 / 0.434 /
-# 0.418 under both torch 2.13.0 and 2.14.1.
+# 0.418 under both torch 2.13.0 and 2.14.1; AMD machine with AVX-512 and AVX512-BF16 (float32 here too): 0.428 / 0.463 /
+# 0.427 under both.
 # With a one-epoch ramp (64 steps) they were 0.500 / 0.463 / 0.460 and 0.431 / 0.445 / 0.582, the last after 3
 # epochs at zero's EPE. That plateau is the failure the ramp is for: at 2e-3, even with a ramp, training never
 # leaves it, and the network is then dead (99.6 % zeros in the extractor's first level, a constant prediction):
