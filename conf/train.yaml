@@ -31,3 +31,7 @@ test: true                 # evaluate the best checkpoint on the test split afte
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)
 keep_freed_memory: true    # glibc's malloc keeps freed memory for the next step instead of mapping it afresh: steps
                            # without page faults, 10-20 % faster on a 2-core CPU (posenet_lab/allocator.py)
+space_to_depth: true       # strided first layers of few channels train as stride-1 convolutions of pixel_unshuffle'd
+                           # input (posenet_lab/models/layers.py; the same sums): 2x faster on an AVX2 CPU, slower on
+                           # an AVX-512 one (7x7/4 layer of 1 channel, batch 32, forward + backward: 10.2 ms against
+                           # 5.8 plain), where false is faster. Inference and export always run the plain convolution

@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import compose
+from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.runs import (
     CONFIG_FILE,
     check_checkpoint_fits,
@@ -162,6 +163,9 @@ def train(cfg: DictConfig) -> dict:
     ``RUN_DIR/config.yaml`` (the resolved config, from which evaluate, export and report rebuild the network) is
     written once the config has been checked, before any data is generated.
     """
+    space_to_depth = cfg.get("space_to_depth", True)
+    if not isinstance(space_to_depth, bool):
+        raise ConfigError(f"space_to_depth={space_to_depth!r} must be true or false")
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
@@ -192,7 +196,8 @@ def train(cfg: DictConfig) -> dict:
     datamodule.setup("fit")
     check_image_size(datamodule.datasets["train"].image_hw, net, f"data.root={cfg.data.root}")
 
-    trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.ckpt_path, weights_only=True)
+    with space_to_depth_training(space_to_depth):
+        trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.ckpt_path, weights_only=True)
     checkpoints = [c for c in trainer.checkpoint_callbacks if isinstance(c, ModelCheckpoint)]
     checkpoint = next((c for c in checkpoints if c.monitor), checkpoints[0] if checkpoints else None)  # the best
     best = (checkpoint.best_model_path or checkpoint.last_model_path) if checkpoint else ""

@@ -342,3 +342,23 @@ def test_an_uncertainty_head_is_fitted_on_a_trained_run_without_changing_it(tmp_
     with pytest.raises(ConfigError, match=r"1 weight\(s\)|2 weight\(s\) missing outside train_only=\[\]"):
         train(make_cfg(tmp_path / "e", tiny_data, *short("model=table1_row8", "model.uncertainty=gaussian",
                                                           f"init_from={tmp_path / 'a' / 'run'}")))
+
+
+def test_space_to_depth_setting_chooses_the_first_layers_training_pass(tmp_path, tiny_data, monkeypatch):
+    """``space_to_depth: false`` trains the strided first layers as plain convolutions (faster on AVX-512 CPUs);
+    true (the default) through space-to-depth. A value that is not a boolean fails before the run folder is written."""
+    from posenet_lab.models import layers
+
+    calls = []
+    original = layers.space_to_depth_conv2d
+    monkeypatch.setattr(layers, "space_to_depth_conv2d", lambda *args: calls.append(1) or original(*args))
+    train(make_cfg(tmp_path / "on", tiny_data, "model=table1_row6", "debug=fdr"))
+    assert calls  # table1_row6's blocks start with a 7x7 stride-4 convolution of 2 channels
+    calls.clear()
+    train(make_cfg(tmp_path / "off", tiny_data, "model=table1_row6", "debug=fdr", "space_to_depth=false"))
+    assert not calls
+    assert layers._space_to_depth["enabled"]  # the setting holds for the run only
+    cfg = make_cfg(tmp_path / "bad", tiny_data, "model=table1_row6", "debug=fdr", "space_to_depth=maybe")
+    with pytest.raises(ConfigError, match="space_to_depth='maybe' must be true or false"):
+        train(cfg)
+    assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
