@@ -11,7 +11,8 @@ Each figure is printed next to a reference measured in the same run: the same bl
 connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
 With ``--published DIR`` (a checkout of github.com/tudelft/PoseNet_Planar), the paper's own implementation of
 Table I row 6 and Table II rows 4 and 6 is timed in the same run on the same inputs (``benchmarks/published.py``),
-its steps and ours in turn (one of each per repeat, so that the machine's drift within the run reaches both alike),
+its steps and ours in turn (one of each per repeat, with ours in float32, bf16 and without space-to-depth and the
+bare blocks, so that the machine's drift within the run reaches every figure alike),
 and the ratios are printed: float32 against its float32, and our bf16-autocast step (what training uses where the
 CPU computes bf16 natively) against the same. On a CUDA machine the GPU figures are added. Both run with glibc's
 malloc keeping freed memory, as training does (``keep_freed_memory``; ``--default-malloc`` leaves it as it is).
@@ -104,6 +105,16 @@ def bare_blocks(model, device: str):
     return step
 
 
+def without_space_to_depth(step):
+    """``step`` with the first layers' space-to-depth training pass turned off (the ``space_to_depth`` setting)."""
+
+    def run():
+        with space_to_depth_training(False):
+            step()
+
+    return run
+
+
 def inference_forms(model, workdir: Path) -> dict:
     model = model.eval()
     inputs = example_inputs(model, batch=1)
@@ -151,14 +162,13 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None) -> di
         batch = cpu_batch if device == "cpu" else training_batch(model, device=device)
         prefix = "" if device == "cpu" else "cuda_"
         steps = {"train_step": make_step(model, batch, False, device),
-                 "train_step_bf16": make_step(model, batch, True, device)}
+                 "train_step_bf16": make_step(model, batch, True, device),
+                 "train_step_plain_conv": without_space_to_depth(make_step(model, batch, False, device)),
+                 "bare_blocks": bare_blocks(model, device)}
         if device == "cpu" and theirs:
             steps["published_train_step"] = theirs["train_step"]
         for key, ms in interleaved_median_ms(steps, repeats, device, warmup=2).items():
-            row[(prefix if key.startswith("train") else "") + key + "_ms"] = ms
-        with space_to_depth_training(False):
-            row[prefix + "train_step_plain_conv_ms"] = median_ms(make_step(model, batch, False, device), repeats)
-        row[prefix + "bare_blocks_ms"] = median_ms(bare_blocks(model, device), repeats)
+            row[("" if key.startswith("published") else prefix) + key + "_ms"] = ms
     model = model.cpu()
     with tempfile.TemporaryDirectory() as tmp, torch.inference_mode():
         forms = {f"infer_{form}": fn for form, fn in inference_forms(model, Path(tmp)).items()}
