@@ -3,7 +3,8 @@
 On whatever CUDA device it finds, for the rows of the paper's GPU experiments (Table I row 6, Table II rows 4 and 6;
 Table III row 4 is Table II row 4 self-supervised), it prints:
 - training samples/s of the paper's step (both directions, photometric multi-stage loss, Adam) at batch 16, 64 and
-  256 pairs, in float32, under bf16 autocast, and ``torch.compile``d (bf16), with the peak memory of each;
+  256 pairs, in float32, under bf16 autocast, and ``torch.compile``d (bf16; the network and loss, as training's
+  ``compile.enabled=true`` compiles them), with the peak memory of each;
 - online generation: pairs/s of ``data=online`` with the batched torch renderer (100 renders per exposure) on the
   device;
 - batch-1 latency: eager, ONNX Runtime (its CUDA provider when installed, else it says which it used), and a
@@ -31,6 +32,7 @@ from hydra.utils import instantiate
 from benchmarks.models import make_step, median_ms, training_batch
 from posenet_lab.configs import compose
 from posenet_lab.models.export import example_inputs, export_onnx, export_program
+from posenet_lab.training.compiled import CompileSettings
 
 ROWS = {"table1_row6": "Table I row 6", "table2_row4": "Table II row 4 / Table III row 4", "table2_row6": "Table II row 6"}
 PAPER_SAMPLES = 25 * 82172 * 2  # epochs x training pairs x directions
@@ -53,9 +55,8 @@ def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, c
     model = model.to(memory_format=torch.channels_last) if device == "cuda" else model
     if device == "cuda":
         torch.cuda.reset_peak_memory_stats()
-    step = make_step(model, training_batch(model, pairs=pairs, device=device), mode != "fp32", device)
-    if mode == "compiled":
-        step = torch.compile(step, backend=compile_backend)
+    compiled = CompileSettings(enabled=True, backend=compile_backend) if mode == "compiled" else None
+    step = make_step(model, training_batch(model, pairs=pairs, device=device), mode != "fp32", device, compiled)
     seconds = timed(step, repeats, warmup=2 if mode == "compiled" else 1, device=device)
     out = {"samples_per_s": 2 * pairs / seconds, "step_ms": 1000 * seconds}
     if device == "cuda":

@@ -37,6 +37,7 @@ from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.precision import native_bf16
 from posenet_lab.training import PoseNetModule
+from posenet_lab.training.compiled import CompileSettings
 from posenet_lab.models.export import (
     example_inputs,
     export_onnx,
@@ -62,17 +63,17 @@ def paper_loss(model) -> Loss:
     return loss
 
 
-def make_step(model, batch, bf16: bool, device: str):
-    """One optimisation step of the paper's bidirectional training."""
+def make_step(model, batch, bf16: bool, device: str, compiled: CompileSettings | None = None):
+    """One optimisation step of the paper's bidirectional training; its network and loss through ``compiled``
+    (training's ``compile`` setting: the same function, :mod:`posenet_lab.training.compiled`) when given."""
     optimizer = torch.optim.Adam(model.parameters(), lr=2e-4, betas=(0.9, 0.999))
     img1, img2, homo8 = batch
     data = PoseNetModule.training_batch({"img1": img1, "img2": img2, "homo8": homo8}, bidirectional=True)
-    loss_fn = paper_loss(model)
+    step_loss = (compiled or CompileSettings()).step_loss(model, paper_loss(model))
 
     def step():
         with torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=bf16):
-            out = model.cascade(data.img1, data.img2, data.pose_input, return_warps=loss_fn.needs_warps)
-            loss = loss_fn(data, out).total
+            loss, _ = step_loss(data)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()

@@ -32,6 +32,7 @@ from posenet_lab.runs import (
     write_config,
 )
 from posenet_lab.training import PoseNetModule
+from posenet_lab.training.compiled import CompileSettings
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
 log = logging.getLogger(__name__)
@@ -62,7 +63,18 @@ def check_image_size(data_hw, net, where: str) -> None:
         )
 
 
-def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
+def compile_settings(cfg: DictConfig) -> CompileSettings:
+    """The ``compile`` node, checked: a bad value raises :class:`ConfigError` naming it."""
+    node = cfg.get("compile")
+    if node is not None and not isinstance(node, DictConfig):
+        raise ConfigError(f"compile={node!r}: compile is a group of settings, e.g. compile.enabled=true")
+    try:
+        return CompileSettings.from_config(None if node is None else OmegaConf.to_container(node, resolve=True))
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+
+
+def build_module(cfg: DictConfig, net, figure_dir: Path, compiled: CompileSettings | None = None) -> PoseNetModule:
     """The LightningModule from the config's ``loss``, ``optimizer`` and ``scheduler`` groups; a setting that
     cannot work raises :class:`ConfigError` naming it."""
     scheduler, interval, run_length = None, "epoch", None
@@ -87,6 +99,7 @@ def build_module(cfg: DictConfig, net, figure_dir: Path) -> PoseNetModule:
             scheduler_run_length=run_length, warmup_steps=warmup_steps, lr_scaling=lr_scaling,
             bidirectional=bool(cfg.bidirectional),
             figure_every_n_epochs=int(cfg.figure_every_n_epochs), figure_dir=str(figure_dir),
+            compile_settings=compiled,
         )
     except InstantiationException as error:
         raise ConfigError(_cause(error)) from None
@@ -166,6 +179,7 @@ def train(cfg: DictConfig) -> dict:
     space_to_depth = cfg.get("space_to_depth", True)
     if not isinstance(space_to_depth, bool):
         raise ConfigError(f"space_to_depth={space_to_depth!r} must be true or false")
+    compiled = compile_settings(cfg)
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
@@ -173,7 +187,7 @@ def train(cfg: DictConfig) -> dict:
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
     initialise_from(net, cfg.get("init_from"), cfg.get("train_only"))
-    module = build_module(cfg, net, run_dir / "figures")
+    module = build_module(cfg, net, run_dir / "figures", compiled)
     try:
         datamodule = instantiate(cfg.data)
     except InstantiationException as error:

@@ -362,3 +362,38 @@ def test_space_to_depth_setting_chooses_the_first_layers_training_pass(tmp_path,
     with pytest.raises(ConfigError, match="space_to_depth='maybe' must be true or false"):
         train(cfg)
     assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
+
+
+def test_compile_setting_trains_the_network_and_loss_through_torch_compile(tmp_path, tiny_data):
+    """``compile.enabled: true`` runs the training step's cascade and loss as graphs captured by torch.compile (here
+    with a backend that records them and runs them as captured): the step's loss and the network it leaves are those
+    of the eager run. Bad values fail before the run folder is written, naming the setting."""
+    import torch._dynamo
+
+    graphs = []
+
+    def recording(graph_module, example_inputs):
+        graphs.append(graph_module.code)
+        return graph_module.forward
+
+    if "posenet_test_recording" not in torch._dynamo.list_backends(exclude_tags=()):
+        torch._dynamo.register_backend(recording, name="posenet_test_recording")
+    torch._dynamo.reset()
+    overrides = ["model=table1_row6", "debug=fdr", "test=false", "export=false"]
+    eager = train(make_cfg(tmp_path / "eager", tiny_data, *overrides))
+    compiled = train(make_cfg(tmp_path / "compiled", tiny_data, *overrides, "compile.enabled=true",
+                              "compile.backend=posenet_test_recording"))
+    assert any("grid_sample" in code for code in graphs)  # the cascade's warps were captured
+    assert any("hypot" in code for code in graphs)  # and the photometric loss's Charbonnier
+    assert compiled["metrics"]["train/loss"] == eager["metrics"]["train/loss"]
+    assert compiled["metrics"]["val/epe"] == pytest.approx(eager["metrics"]["val/epe"], rel=1e-5)
+
+    for setting, message in [("compile.enabled=maybe", "compile.enabled='maybe' must be true or false"),
+                             ("compile.backend=nope", "compile.backend='nope' is not a torch.compile backend"),
+                             ("compile.mode=fast", "compile.mode='fast' must be null or one of"),
+                             ("compile.mode=reduce-overhead compile.backend=eager",
+                              "is a mode of the inductor backend")]:
+        cfg = make_cfg(tmp_path / "bad", tiny_data, *overrides, *setting.split())
+        with pytest.raises(ConfigError, match=message):
+            train(cfg)
+        assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()

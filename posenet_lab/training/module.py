@@ -22,6 +22,7 @@ from posenet_lab.losses import Loss, TrainingBatch
 from posenet_lab.models import CascadeOutput
 from posenet_lab.models.cascade_io import full_precision
 
+from .compiled import CompileSettings
 from .figures import save_panel
 from .validation import metrics_for
 
@@ -66,6 +67,8 @@ class PoseNetModule(L.LightningModule):
         bidirectional: train on every pair in both directions (the paper's augmentation).
         figure_every_n_epochs: save (and log) a pair with its errors before and after warping every n epochs.
         figure_dir: where the figures go (``RUN_DIR/figures``).
+        compile_settings: whether the training step's network and loss go through ``torch.compile``
+            (:mod:`posenet_lab.training.compiled`; off by default). Validation and test run eagerly.
     """
 
     def __init__(
@@ -81,6 +84,7 @@ class PoseNetModule(L.LightningModule):
         bidirectional: bool = True,
         figure_every_n_epochs: int = 5,
         figure_dir: str | None = None,
+        compile_settings: CompileSettings | None = None,
     ) -> None:
         super().__init__()
         self.net = net
@@ -102,6 +106,8 @@ class PoseNetModule(L.LightningModule):
         self.bidirectional = bidirectional
         self.figure_every_n_epochs = int(figure_every_n_epochs)
         self.figure_dir = Path(figure_dir) if figure_dir else None
+        self.compile_settings = compile_settings or CompileSettings()
+        self._step_loss = self.compile_settings.step_loss(net, loss)
         self.output_metrics = metrics_for(net)
         self._validation_warps = any(m.needs_warps for m in self.output_metrics.values())
 
@@ -143,16 +149,17 @@ class PoseNetModule(L.LightningModule):
 
     def training_step(self, batch: dict, batch_idx: int) -> Tensor:
         data = self.training_batch(batch, self.bidirectional)
-        result = self.loss(data, self.run_net(data, self.loss.needs_warps))
-        loss = result.total
+        loss, logs = self._step_loss(data)
+        logs = {**logs, "loss": loss}
+        if self.compile_settings.enabled:  # CUDA-graph replays (compile.mode=reduce-overhead) reuse output memory
+            logs = {name: value.detach().clone() for name, value in logs.items()}
         if not torch.isfinite(loss):
             raise NonFiniteLossError(
                 f"the training loss is {loss.item()} at epoch {self.current_epoch}, step {self.global_step}: "
                 "training stopped; the checkpoints written so far are kept (try a lower optimizer.lr)"
             )
-        self.log("train/loss", loss, prog_bar=True, batch_size=len(data))
-        for name, value in result.logs.items():
-            self.log(f"train/{name}", value, batch_size=len(data))
+        for name, value in logs.items():
+            self.log(f"train/{name}", value, prog_bar=name == "loss", batch_size=len(data))
         return loss
 
     # ----------------------------------------------------------------------------------------------------------
