@@ -55,7 +55,10 @@ def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, c
     model = model.to(memory_format=torch.channels_last) if device == "cuda" else model
     if device == "cuda":
         torch.cuda.reset_peak_memory_stats()
-    compiled = CompileSettings(enabled=True, backend=compile_backend) if mode == "compiled" else None
+    compiled = None
+    if mode == "compiled":  # every row and batch compiles the same function: a fresh cache, not dynamo's recompiles
+        torch._dynamo.reset()
+        compiled = CompileSettings(enabled=True, backend=compile_backend)
     step = make_step(model, training_batch(model, pairs=pairs, device=device), mode != "fp32", device, compiled)
     seconds = timed(step, repeats, warmup=2 if mode == "compiled" else 1, device=device)
     out = {"samples_per_s": 2 * pairs / seconds, "step_ms": 1000 * seconds}

@@ -5,7 +5,9 @@ For every paper row (Tables I, II and IV):
   warp, multi-stage loss (photometric, self-supervised; the tilt loss for Table IV), backward and Adam, in float32
   and under bf16 autocast, and in float32 with the first layers' space-to-depth training pass turned off
   (``posenet_lab.models.layers.space_to_depth_training``: what that setting buys);
-- batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace.
+- batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace;
+- with ``--compile [BACKEND]``, the float32 and bf16 steps with training's ``compile.enabled=true`` (timed in turn
+  with the others) and the seconds of their compilation.
 
 Each figure is printed next to a reference measured in the same run: the same blocks' convolutions and fully
 connected layers alone on ready-made inputs (no warps, no geometry, no loss), the floor the cascade adds to.
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -150,9 +153,24 @@ def published_forms(published, name: str, model, batch) -> dict[str, Callable]:
             "make_infer": lambda: paper_code.make_inference(net, example_inputs(model, batch=1))}
 
 
-def bench_row(name: str, repeats: int, devices: list[str], published=None) -> dict:
+def compiled_steps(model, batch, device: str, backend: str) -> tuple[dict[str, Callable], dict[str, float]]:
+    """The float32 and bf16 steps with training's ``compile.enabled=true`` (``compile.backend=backend``), each
+    called once here: the steps, and the seconds of those first calls (the compilation, which a run pays once)."""
+    torch._dynamo.reset()
+    steps, seconds = {}, {}
+    for key, bf16, compile_key in (("train_step_compiled", False, "compile_s"),
+                                   ("train_step_bf16_compiled", True, "compile_bf16_s")):
+        steps[key] = make_step(model, batch, bf16, device, CompileSettings(enabled=True, backend=backend))
+        start = time.perf_counter()
+        steps[key]()
+        seconds[compile_key] = time.perf_counter() - start
+    return steps, seconds
+
+
+def bench_row(name: str, repeats: int, devices: list[str], published=None, compile_backend: str | None = None) -> dict:
     """One row's figures. The published implementation's training step and inference (``published``: its
-    modules, :func:`benchmarks.published.load`) are timed in turn with ours (:func:`interleaved_median_ms`)."""
+    modules, :func:`benchmarks.published.load`) are timed in turn with ours (:func:`interleaved_median_ms`);
+    with ``compile_backend`` also our steps through ``torch.compile`` (:func:`compiled_steps`)."""
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model)
     row: dict = {"model": name}
@@ -166,6 +184,10 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None) -> di
                  "train_step_bf16": make_step(model, batch, True, device),
                  "train_step_plain_conv": without_space_to_depth(make_step(model, batch, False, device)),
                  "bare_blocks": bare_blocks(model, device)}
+        if compile_backend is not None:
+            compiled, seconds = compiled_steps(model, batch, device, compile_backend)
+            steps.update(compiled)
+            row.update({prefix + key: value for key, value in seconds.items()})
         if device == "cpu" and theirs:
             steps["published_train_step"] = theirs["train_step"]
         for key, ms in interleaved_median_ms(steps, repeats, device, warmup=2).items():
@@ -218,6 +240,9 @@ def main() -> None:
     parser.add_argument("--out", default="outputs/benchmarks/models.json")
     parser.add_argument("--published", metavar="DIR", help="a checkout of github.com/tudelft/PoseNet_Planar: time "
                         "its Table I row 6 and Table II rows 4 and 6 in the same run")
+    parser.add_argument("--compile", metavar="BACKEND", nargs="?", const="inductor", help="also time the steps "
+                        "with training's compile.enabled=true (float32 and bf16; default backend inductor, which "
+                        "needs a C++ compiler on a CPU), and the seconds their compilation takes")
     parser.add_argument("--default-malloc", action="store_true", help="leave glibc's malloc as it is (training "
                         "sets keep_freed_memory: posenet_lab/allocator.py)")
     args = parser.parse_args()
@@ -233,12 +258,17 @@ def main() -> None:
           f"malloc keeps freed memory: {kept}")
     rows = []
     for name in args.models.split(","):
-        rows.append(bench_row(name.strip(), args.repeats, devices, published))
+        rows.append(bench_row(name.strip(), args.repeats, devices, published, args.compile))
         r = rows[-1]
         print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, no space-to-depth "
               f"{r['train_step_plain_conv_ms']:.0f}, bare blocks "
               f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
               f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
+        if "train_step_compiled_ms" in r:
+            print(f"{name}: compiled ({args.compile}) train {r['train_step_compiled_ms']:.0f} against "
+                  f"{r['train_step_ms']:.0f} eager, bf16 {r['train_step_bf16_compiled_ms']:.0f} against "
+                  f"{r['train_step_bf16_ms']:.0f}, in turn; compilation {r['compile_s']:.0f} s and "
+                  f"{r['compile_bf16_s']:.0f} s", flush=True)
     print()
     print(table(rows))
     bf16 = "native on this CPU" if native_bf16("cpu") else "emulated on this CPU: training uses float32 here"

@@ -1,4 +1,5 @@
-"""Helpers shared by the training tests: composed configs in tmp_path (the lightning-hydra-template's way)."""
+"""Helpers shared by the training tests: composed configs in tmp_path (the lightning-hydra-template's way), and a
+``torch.compile`` backend that records what it is given."""
 
 from __future__ import annotations
 
@@ -38,3 +39,21 @@ def make_cfg(tmp_path: Path, data_root: Path, *overrides: str):
 def short(*overrides: str) -> list[str]:
     return ["trainer.max_epochs=1", "trainer.limit_train_batches=2", "trainer.limit_val_batches=1",
             "trainer.limit_test_batches=1", *overrides]
+
+
+RECORDING_BACKEND = "posenet_test_recording"
+RECORDED_GRAPHS: list[str] = []  # the code of every graph the recording backend was given, in order
+
+
+def recording_backend() -> str:
+    """The name of a ``torch.compile`` backend (registered on first use) that appends each captured graph's code to
+    :data:`RECORDED_GRAPHS` and runs the graph as captured (the same operations as eager mode)."""
+    import torch._dynamo
+
+    if RECORDING_BACKEND not in torch._dynamo.list_backends(exclude_tags=()):
+        def record(graph_module, example_inputs):
+            RECORDED_GRAPHS.append(graph_module.code)
+            return graph_module.forward
+
+        torch._dynamo.register_backend(record, name=RECORDING_BACKEND)
+    return RECORDING_BACKEND

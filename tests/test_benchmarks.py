@@ -94,3 +94,25 @@ def test_models_benchmark_times_the_published_steps_in_turn_with_ours_then_its_i
     assert events.count("infer") == 5 + 20  # warm-up, then one block of 20
     assert row["published_train_step_ms"] >= 0 and row["published_infer_ms"] >= 0
     assert {"train_step_ms", "train_step_bf16_ms", "infer_onnxruntime_ms", "infer_torchscript_ms"} <= set(row)
+
+
+def test_models_benchmark_compiles_the_step_as_training_does():
+    """``--compile``: the float32 and bf16 steps go through training's ``compile`` setting (the network and the
+    loss captured as graphs, here by a recording backend), and the first call of each, the compilation, is timed."""
+    from hydra.utils import instantiate
+
+    from benchmarks import models
+    from posenet_lab.configs import compose
+
+    from .helpers import RECORDED_GRAPHS, recording_backend
+
+    model = instantiate(compose("train", ["model=table1_row8"]).model).train()
+    RECORDED_GRAPHS.clear()
+    steps, seconds = models.compiled_steps(model, models.training_batch(model, pairs=2), "cpu", recording_backend())
+    assert set(steps) == {"train_step_compiled", "train_step_bf16_compiled"}
+    assert set(seconds) == {"compile_s", "compile_bf16_s"} and all(s > 0 for s in seconds.values())
+    captured = len(RECORDED_GRAPHS)
+    assert captured >= 2 and all("grid_sample" in code for code in RECORDED_GRAPHS)  # float32, then bf16
+    for step in steps.values():
+        step()
+    assert len(RECORDED_GRAPHS) == captured  # compiled once: later steps reuse the graphs

@@ -20,7 +20,7 @@ from posenet_lab.train import ConfigError, train
 from posenet_lab.training import NonFiniteLossError
 from posenet_lab.runs import RunError, load_network
 
-from .helpers import SIZES, make_cfg, short
+from .helpers import RECORDED_GRAPHS, SIZES, make_cfg, recording_backend, short
 
 REPO = Path(__file__).resolve().parents[1]
 # Only a guard against a hung child process: generous, since a loaded 2-core machine may be many times slower.
@@ -368,23 +368,14 @@ def test_compile_setting_trains_the_network_and_loss_through_torch_compile(tmp_p
     """``compile.enabled: true`` runs the training step's cascade and loss as graphs captured by torch.compile (here
     with a backend that records them and runs them as captured): the step's loss and the network it leaves are those
     of the eager run. Bad values fail before the run folder is written, naming the setting."""
-    import torch._dynamo
-
-    graphs = []
-
-    def recording(graph_module, example_inputs):
-        graphs.append(graph_module.code)
-        return graph_module.forward
-
-    if "posenet_test_recording" not in torch._dynamo.list_backends(exclude_tags=()):
-        torch._dynamo.register_backend(recording, name="posenet_test_recording")
-    torch._dynamo.reset()
+    backend = recording_backend()
     overrides = ["model=table1_row6", "debug=fdr", "test=false", "export=false"]
     eager = train(make_cfg(tmp_path / "eager", tiny_data, *overrides))
+    RECORDED_GRAPHS.clear()
     compiled = train(make_cfg(tmp_path / "compiled", tiny_data, *overrides, "compile.enabled=true",
-                              "compile.backend=posenet_test_recording"))
-    assert any("grid_sample" in code for code in graphs)  # the cascade's warps were captured
-    assert any("hypot" in code for code in graphs)  # and the photometric loss's Charbonnier
+                              f"compile.backend={backend}"))
+    assert any("grid_sample" in code for code in RECORDED_GRAPHS)  # the cascade's warps were captured
+    assert any("hypot" in code for code in RECORDED_GRAPHS)  # and the photometric loss's Charbonnier
     assert compiled["metrics"]["train/loss"] == eager["metrics"]["train/loss"]
     assert compiled["metrics"]["val/epe"] == pytest.approx(eager["metrics"]["val/epe"], rel=1e-5)
 
