@@ -380,10 +380,12 @@ def test_compile_setting_trains_the_network_and_loss_through_torch_compile(tmp_p
     assert compiled["metrics"]["val/epe"] == pytest.approx(eager["metrics"]["val/epe"], rel=1e-5)
 
     for setting, message in [("compile.enabled=maybe", "compile.enabled='maybe' must be true or false"),
-                             ("compile.backend=nope", "compile.backend='nope' is not a torch.compile backend"),
+                             ("compile.enabled=true compile.backend=nope",
+                              "compile.backend='nope' is not a torch.compile backend"),
                              ("compile.mode=fast", "compile.mode='fast' must be null or one of"),
-                             ("compile.mode=reduce-overhead compile.backend=eager",
-                              "is a mode of the inductor backend")]:
+                             ("compile.enabled=true compile.mode=reduce-overhead compile.backend=eager",
+                              "is a mode of the inductor backend"),
+                             ("compile=true", "compile is a group of settings, e.g. compile.enabled=true")]:
         cfg = make_cfg(tmp_path / "bad", tiny_data, *overrides, *setting.split())
         with pytest.raises(ConfigError, match=message):
             train(cfg)

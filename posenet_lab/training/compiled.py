@@ -34,7 +34,8 @@ def network_and_loss(net: nn.Module, loss: Loss, batch: TrainingBatch) -> tuple[
 
 @dataclass(frozen=True)
 class CompileSettings:
-    """``compile.enabled``, ``compile.backend`` and ``compile.mode``, checked (:meth:`from_config`)."""
+    """``compile.enabled``, ``compile.backend`` and ``compile.mode``, checked (:meth:`from_config`; the backend's
+    name only when enabled)."""
 
     enabled: bool = False
     backend: str = "inductor"
@@ -52,9 +53,10 @@ class CompileSettings:
         if not isinstance(enabled, bool):
             raise ValueError(f"compile.enabled={enabled!r} must be true or false")
         backend, mode = node.get("backend", "inductor"), node.get("mode")
-        available = torch._dynamo.list_backends(exclude_tags=())
-        if backend not in available:
-            raise ValueError(f"compile.backend={backend!r} is not a torch.compile backend; one of {available}")
+        if enabled:  # listing the backends takes about half a second: only when they are used
+            available = torch._dynamo.list_backends(exclude_tags=())
+            if backend not in available:
+                raise ValueError(f"compile.backend={backend!r} is not a torch.compile backend; one of {available}")
         if mode is not None and mode not in MODES:
             raise ValueError(f"compile.mode={mode!r} must be null or one of {list(MODES)}")
         if mode is not None and backend != "inductor":
