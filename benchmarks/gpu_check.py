@@ -9,7 +9,8 @@ Table III row 4 is Table II row 4 self-supervised), it prints:
   device;
 - batch-1 latency: eager, ONNX Runtime (its CUDA provider when installed, else it says which it used), and a
   ``torch.export`` program;
-- the projected minutes to the paper's sample count (25 epochs x 82,172 pairs x 2 directions) at the best rate.
+- the projected minutes to the paper's sample count (25 epochs x 82,172 pairs x 2 directions) at the best rate (a
+  compiled step's compilation, timed as its first call, included).
 Every figure of a row is measured in the same run as the others, so they compare with each other, not with a
 figure from another day or card. Steps whose turn comes after ``--budget-s`` are skipped and marked so.
 
@@ -60,8 +61,11 @@ def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, c
         torch._dynamo.reset()
         compiled = CompileSettings(enabled=True, backend=compile_backend)
     step = make_step(model, training_batch(model, pairs=pairs, device=device), mode != "fp32", device, compiled)
-    seconds = timed(step, repeats, warmup=2 if mode == "compiled" else 1, device=device)
-    out = {"samples_per_s": 2 * pairs / seconds, "step_ms": 1000 * seconds}
+    out = {}
+    if compiled is not None:  # the first call compiles: once per run, added to the projected minutes
+        out["compile_s"] = timed(step, 1, warmup=0, device=device)
+    seconds = timed(step, repeats, warmup=1, device=device)
+    out.update(samples_per_s=2 * pairs / seconds, step_ms=1000 * seconds)
     if device == "cuda":
         out["peak_memory_gib"] = torch.cuda.max_memory_allocated() / 2**30
     return out
@@ -140,10 +144,11 @@ def main(argv: list[str] | None = None) -> dict:
             continue
         with tempfile.TemporaryDirectory() as tmp:
             row["latency"] = latency(name, device, 20 * repeats, Path(tmp))
-        rates = [v["samples_per_s"] for v in row["train"].values() if isinstance(v, dict)]
-        if rates:
-            row["best_samples_per_s"] = max(rates)
-            row["paper_scale_minutes"] = PAPER_SAMPLES / max(rates) / 60
+        measured = [v for v in row["train"].values() if isinstance(v, dict)]
+        if measured:  # the fastest way to the paper's samples, a compiled step's compilation included
+            minutes = [(PAPER_SAMPLES / v["samples_per_s"] + v.get("compile_s", 0.0)) / 60 for v in measured]
+            row["best_samples_per_s"] = max(v["samples_per_s"] for v in measured)
+            row["paper_scale_minutes"] = min(minutes)
     results["online_generation_pairs_per_s"] = (
         online_generation(device, 40 if gpu else 2) if time.perf_counter() - start <= args.budget_s
         else "skipped (budget)")
@@ -161,7 +166,7 @@ def _cell(value, key: str, digits: int = 0) -> str:
 
 
 def report(results: dict) -> str:
-    """The table for the README (samples/s; peak GiB in brackets on a GPU)."""
+    """The table for the README (samples/s; peak GiB in brackets on a GPU; a compiled step's compilation)."""
     keys = sorted({k for row in results["rows"].values() for k in row["train"]},
                   key=lambda k: (int(k.split("_b")[1]), MODES.index(k.split("_b")[0])))
     lines = [f"device: {results['device']} (torch {results['torch']})",
@@ -174,6 +179,8 @@ def report(results: dict) -> str:
             cell = _cell(v, "samples_per_s")
             if isinstance(v, dict) and "peak_memory_gib" in v:
                 cell += f" ({v['peak_memory_gib']:.1f})"
+            if isinstance(v, dict) and "compile_s" in v:
+                cell += f" [{v['compile_s']:.0f} s to compile]"
             cells.append(cell)
         lat = row.get("latency")
         lat_cell = (f"{lat['eager_ms']:.2f} / {lat['onnxruntime_ms']:.2f} ({lat['onnxruntime_provider']}) / "

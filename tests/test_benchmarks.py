@@ -24,6 +24,7 @@ def test_gpu_check_dry_runs_every_code_path_on_the_cpu(tmp_path, capsys):
     train = results["rows"]["table1_row6"]["train"]
     assert set(train) == {"fp32_b2", "bf16_b2", "compiled_b2"}
     assert all(v["samples_per_s"] > 0 for v in train.values())
+    assert train["compiled_b2"]["compile_s"] > 0 and "compile_s" not in train["fp32_b2"]
     latency = results["rows"]["table1_row6"]["latency"]
     assert latency["onnxruntime_provider"] == "CPUExecutionProvider" and latency["torch_export_ms"] > 0
     assert results["rows"]["table1_row6"]["paper_scale_minutes"] > 0
