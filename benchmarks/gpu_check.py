@@ -4,7 +4,8 @@ On whatever CUDA device it finds, for the rows of the paper's GPU experiments (T
 Table III row 4 is Table II row 4 self-supervised), it prints:
 - training samples/s of the paper's step (both directions, photometric multi-stage loss, Adam) at batch 16, 64 and
   256 pairs, in float32, under bf16 autocast, and ``torch.compile``d (bf16; the network and loss, as training's
-  ``compile.enabled=true`` compiles them), with the peak memory of each;
+  ``compile.enabled=true`` compiles them), with the peak memory of each; the network as ``experiment=gpu_paper/<row>``
+  trains it (its ``channels_last``);
 - online generation: pairs/s of ``data=online`` with the batched torch renderer (100 renders per exposure) on the
   device;
 - batch-1 latency: eager, ONNX Runtime (its CUDA provider when installed, else it says which it used), and a
@@ -31,7 +32,7 @@ import torch
 from hydra.utils import instantiate
 
 from benchmarks.models import make_step, median_ms, training_batch
-from posenet_lab.configs import compose
+from posenet_lab.configs import CONF_DIR, compose
 from posenet_lab.models.export import example_inputs, export_onnx, export_program
 from posenet_lab.training.compiled import CompileSettings
 
@@ -49,11 +50,20 @@ def timed(fn, repeats: int, warmup: int, device: str) -> float:
     return median_ms(run, repeats, warmup) / 1000
 
 
+def training_config(name: str):
+    """The config a GPU run of row ``name`` trains with: ``experiment=gpu_paper/<name>`` where there is one (its
+    model and its ``channels_last``), else ``model=<name>`` with the defaults."""
+    if (CONF_DIR / "experiment" / "gpu_paper" / f"{name}.yaml").is_file():
+        return compose("train", [f"experiment=gpu_paper/{name}"])
+    return compose("train", [f"model={name}"])
+
+
 def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, compile_backend: str) -> dict:
     """Samples/s (both directions: 2 per pair) and peak memory of the paper's step at ``pairs`` pairs."""
     torch.manual_seed(0)
-    model = instantiate(compose("train", [f"model={name}"]).model).to(device).train()
-    model = model.to(memory_format=torch.channels_last) if device == "cuda" else model
+    cfg = training_config(name)
+    model = instantiate(cfg.model).to(device).train()
+    model = model.to(memory_format=torch.channels_last) if cfg.channels_last else model
     if device == "cuda":
         torch.cuda.reset_peak_memory_stats()
     compiled = None

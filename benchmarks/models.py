@@ -3,8 +3,9 @@
 For every paper row (Tables I, II and IV):
 - the bidirectional training step: batch 16 pairs in both directions (32 samples), forward with every stage's
   warp, multi-stage loss (photometric, self-supervised; the tilt loss for Table IV), backward and Adam, in float32
-  and under bf16 autocast, and in float32 with the first layers' space-to-depth training pass turned off
-  (``posenet_lab.models.layers.space_to_depth_training``: what that setting buys);
+  and under bf16 autocast, in float32 with the first layers' space-to-depth training pass turned off
+  (``posenet_lab.models.layers.space_to_depth_training``: what that setting buys), and in both precisions with the
+  network in channels-last memory format (training's ``channels_last=true``);
 - batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace;
 - with ``--compile [BACKEND]``, the float32 and bf16 steps with training's ``compile.enabled=true`` (timed in turn
   with the others) and the seconds of their compilation.
@@ -23,6 +24,7 @@ malloc keeping freed memory, as training does (``keep_freed_memory``; ``--defaul
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import tempfile
 import time
@@ -184,6 +186,9 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None, compi
                  "train_step_bf16": make_step(model, batch, True, device),
                  "train_step_plain_conv": without_space_to_depth(make_step(model, batch, False, device)),
                  "bare_blocks": bare_blocks(model, device)}
+        channels_last = copy.deepcopy(model).to(memory_format=torch.channels_last)  # channels_last=true, same weights
+        steps.update(train_step_channels_last=make_step(channels_last, batch, False, device),
+                     train_step_bf16_channels_last=make_step(channels_last, batch, True, device))
         if compile_backend is not None:
             compiled, seconds = compiled_steps(model, batch, device, compile_backend)
             steps.update(compiled)
@@ -218,14 +223,15 @@ def fmt(value) -> str:
 
 def table(rows: list[dict]) -> str:
     lines = [
-        "| model | train step | bf16 | no space-to-depth | bare blocks (ref.) | published | infer eager | ORT | "
-        "torch.export | TorchScript | published |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| model | train step | bf16 | no space-to-depth | channels-last (bf16) | bare blocks (ref.) | published | "
+        "infer eager | ORT | torch.export | TorchScript | published |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['model']} | {fmt(r['train_step_ms'])} | {fmt(r['train_step_bf16_ms'])} | "
-            f"{fmt(r.get('train_step_plain_conv_ms'))} | {fmt(r['bare_blocks_ms'])} | "
+            f"{fmt(r.get('train_step_plain_conv_ms'))} | {fmt(r.get('train_step_channels_last_ms'))} "
+            f"({fmt(r.get('train_step_bf16_channels_last_ms'))}) | {fmt(r['bare_blocks_ms'])} | "
             f"{fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
             f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
             f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('published_infer_ms'))} |"
@@ -261,7 +267,8 @@ def main() -> None:
         rows.append(bench_row(name.strip(), args.repeats, devices, published, args.compile))
         r = rows[-1]
         print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, no space-to-depth "
-              f"{r['train_step_plain_conv_ms']:.0f}, bare blocks "
+              f"{r['train_step_plain_conv_ms']:.0f}, channels-last {r['train_step_channels_last_ms']:.0f} / bf16 "
+              f"{r['train_step_bf16_channels_last_ms']:.0f}, bare blocks "
               f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
               f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
         if "train_step_compiled_ms" in r:
@@ -277,7 +284,9 @@ def main() -> None:
             best = min(r[k] for k in r if k.startswith("infer_"))
             print(f"{r['model']}: training step {r['train_step_ms'] / r['published_train_step_ms']:.2f}x the published "
                   f"implementation's in this run, timed in turn (target <= 0.5; under bf16 autocast "
-                  f"{r['train_step_bf16_ms'] / r['published_train_step_ms']:.2f}x, bf16 {bf16}), fastest batch-1 "
+                  f"{r['train_step_bf16_ms'] / r['published_train_step_ms']:.2f}x, bf16 {bf16}; with "
+                  f"channels_last=true {r['train_step_channels_last_ms'] / r['published_train_step_ms']:.2f}x, bf16 "
+                  f"{r['train_step_bf16_channels_last_ms'] / r['published_train_step_ms']:.2f}x), fastest batch-1 "
                   f"inference {best / r['published_infer_ms']:.2f}x")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

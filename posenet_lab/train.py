@@ -180,6 +180,9 @@ def train(cfg: DictConfig) -> dict:
     if not isinstance(space_to_depth, bool):
         raise ConfigError(f"space_to_depth={space_to_depth!r} must be true or false")
     compiled = compile_settings(cfg)
+    channels_last = cfg.get("channels_last", False)
+    if not isinstance(channels_last, bool):
+        raise ConfigError(f"channels_last={channels_last!r} must be true or false")
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
@@ -187,6 +190,8 @@ def train(cfg: DictConfig) -> dict:
     L.seed_everything(int(cfg.seed), workers=True)
     net = instantiate(cfg.model)
     initialise_from(net, cfg.get("init_from"), cfg.get("train_only"))
+    if channels_last:
+        net = net.to(memory_format=torch.channels_last)
     module = build_module(cfg, net, run_dir / "figures", compiled)
     try:
         datamodule = instantiate(cfg.data)
@@ -228,6 +233,7 @@ def train(cfg: DictConfig) -> dict:
               "metrics": metrics}
     if cfg.get("export") and best:
         net.load_state_dict(network_state(load_checkpoint(best)))
+        net = net.to(memory_format=torch.contiguous_format)  # exported as any network (channels_last is for training)
         result["export"] = export_network(net, run_dir / "export", Path(best))["max_abs_difference_to_eager"]
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -94,7 +94,8 @@ def test_models_benchmark_times_the_published_steps_in_turn_with_ours_then_its_i
     assert events.index("make_infer") == events.count("step") == 2 + 1  # two warm-up steps and one timed
     assert events.count("infer") == 5 + 20  # warm-up, then one block of 20
     assert row["published_train_step_ms"] >= 0 and row["published_infer_ms"] >= 0
-    assert {"train_step_ms", "train_step_bf16_ms", "infer_onnxruntime_ms", "infer_torchscript_ms"} <= set(row)
+    assert {"train_step_ms", "train_step_bf16_ms", "train_step_channels_last_ms", "train_step_bf16_channels_last_ms",
+            "infer_onnxruntime_ms", "infer_torchscript_ms"} <= set(row)
 
 
 def test_models_benchmark_compiles_the_step_as_training_does():

@@ -390,3 +390,26 @@ def test_compile_setting_trains_the_network_and_loss_through_torch_compile(tmp_p
         with pytest.raises(ConfigError, match=message):
             train(cfg)
         assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
+
+
+def test_channels_last_setting_trains_the_network_in_channels_last_memory_format(tmp_path, tiny_data):
+    """``channels_last: true`` (what gpu_paper's recipe sets) trains the convolutions' weights, and so their
+    activations, in channels-last layout; the default keeps them contiguous. Not a boolean: it fails before the run
+    folder is written."""
+    from posenet_lab.runs import load_checkpoint, network_state
+
+    overrides = ["model=table1_row6", "trainer.max_epochs=1", "trainer.limit_train_batches=1",
+                 "trainer.limit_val_batches=1", "test=false", "export=false"]
+
+    def conv_weights(run: dict) -> list[torch.Tensor]:
+        return [w for w in network_state(load_checkpoint(run["best_checkpoint"])).values() if w.dim() == 4]
+
+    channels_last = conv_weights(train(make_cfg(tmp_path / "cl", tiny_data, *overrides, "channels_last=true")))
+    plain = conv_weights(train(make_cfg(tmp_path / "plain", tiny_data, *overrides)))
+    assert channels_last and all(w.is_contiguous(memory_format=torch.channels_last) for w in channels_last)
+    assert not all(w.is_contiguous(memory_format=torch.channels_last) for w in plain)
+    assert compose("train", ["experiment=gpu_paper/table2_row6"]).channels_last is True
+    cfg = make_cfg(tmp_path / "bad", tiny_data, *overrides, "channels_last=sometimes")
+    with pytest.raises(ConfigError, match="channels_last='sometimes' must be true or false"):
+        train(cfg)
+    assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()

@@ -6,10 +6,11 @@
 #     and ramped up over the first epoch's 320 steps;
 #   - the stored set held on the GPU as uint8 (data.cache=device: about 12 GB for 82k pairs), no loader workers;
 #   - bf16 autocast for the convolutions (the geometry stays float32) on GPUs with bf16 arithmetic (compute
-#     capability 8.0+), float32 on older ones (posenet_lab/precision.py).
+#     capability 8.0+), float32 on older ones (posenet_lab/precision.py); weights and activations channels-last.
 # Unmeasured: no GPU was lent to the session that wrote it (issue 14); `make gpu-check` prints the rates to expect,
 # among them the compiled step's: where it pays, add compile.enabled=true (and compile.mode=reduce-overhead for CUDA
 # graphs), left off here because no GPU measurement says it does.
+channels_last: true   # the layout of cuDNN's tensor-core convolutions (as make gpu-check measures the rows)
 data:
   batch_size: 256
   cache: device
