@@ -194,3 +194,22 @@ def test_fixture_ground_truth_warp_explains_pairs(planar_fixture_root):
         assert errors["derotated"].mean() > 10 * errors["gt"].mean(), target
         assert errors["derotated"].mean() > 0.1
     assert errors["gt"].mean() < 0.005  # mid-exposure target, as the conventions file reports
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_warp_of_a_bf16_channels_last_feature_map_equals_the_contiguous_ones(threads):
+    """Under bf16 autocast a channels-last network (``channels_last: true``) gives channels-last bf16 feature maps;
+    torch's own CPU grid_sample reads those wrongly (NaN with two threads). The warp samples them as it samples a
+    contiguous map."""
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        torch.manual_seed(0)
+        features = torch.rand(8, 32, 28, 40).to(torch.bfloat16)
+        src_H_dst = torch.eye(3).repeat(8, 1, 1)
+        src_H_dst[:, 0, 2], src_H_dst[:, 1, 2] = 1.7, -0.6
+        plain, _ = G.warp_by_homography(features, src_H_dst)
+        channels_last, _ = G.warp_by_homography(features.to(memory_format=torch.channels_last), src_H_dst)
+        assert torch.isfinite(plain).all() and torch.equal(channels_last, plain)
+    finally:
+        torch.set_num_threads(previous)

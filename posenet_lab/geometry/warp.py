@@ -137,6 +137,10 @@ def warp_by_homography(
     )
     grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
     grid, inv_w = _sampling_grid(grid_H_dst, height, width, eps)  # planes (B, 2, H, W): grid_sample reads any strides
+    if src.device.type == "cpu" and src.dtype in (torch.bfloat16, torch.float16) and not src.is_contiguous():
+        # torch's CPU grid_sample misreads a bf16 channels-last input (wrong values with one thread, NaN with two;
+        # torch 2.13 and 2.14, test_geometry.py): a reduced-precision feature map is sampled from a contiguous copy
+        src = src.contiguous()
     warped = F.grid_sample(src, grid.permute(0, 2, 3, 1), mode="bilinear", padding_mode="zeros", align_corners=True)
     if not with_valid:
         return warped, None
