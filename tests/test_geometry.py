@@ -197,10 +197,10 @@ def test_fixture_ground_truth_warp_explains_pairs(planar_fixture_root):
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-def test_warp_of_a_bf16_channels_last_feature_map_equals_the_contiguous_ones(threads):
-    """Under bf16 autocast a channels-last network (``channels_last: true``) gives channels-last bf16 feature maps;
-    torch's own CPU grid_sample reads those wrongly (NaN with two threads). The warp samples them as it samples a
-    contiguous map."""
+def test_warp_of_a_bf16_feature_map_samples_at_float32_points(threads):
+    """Under bf16 autocast the feature maps are bf16: the warp samples them where a float32 warp samples the same
+    values (a bf16 sampling grid was off by up to 0.75 here), to bf16's rounding of the result. Channels-last bf16
+    maps (``channels_last: true``), which torch's own CPU grid_sample misreads (NaN with two threads), warp alike."""
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
@@ -208,7 +208,11 @@ def test_warp_of_a_bf16_channels_last_feature_map_equals_the_contiguous_ones(thr
         features = torch.rand(8, 32, 28, 40).to(torch.bfloat16)
         src_H_dst = torch.eye(3).repeat(8, 1, 1)
         src_H_dst[:, 0, 2], src_H_dst[:, 1, 2] = 1.7, -0.6
+        src_H_dst[:, 0, 1], src_H_dst[:, 2, 0] = 0.013, 2e-4
         plain, _ = G.warp_by_homography(features, src_H_dst)
+        assert plain.dtype == torch.bfloat16
+        reference, _ = G.warp_by_homography(features.float(), src_H_dst)
+        assert (plain.float() - reference).abs().max() <= 2**-8  # bf16's rounding of values below 1
         channels_last, _ = G.warp_by_homography(features.to(memory_format=torch.channels_last), src_H_dst)
         assert torch.isfinite(plain).all() and torch.equal(channels_last, plain)
     finally:

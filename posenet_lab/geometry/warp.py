@@ -130,18 +130,19 @@ def warp_by_homography(
         torch._check(src.shape[0] == src_H_dst.shape[0], lambda: "src and src_H_dst must have the same batch size")
     # Fold grid_sample's normalisation (column u -> 2 u / (W - 1) - 1) into the homography: one batched product
     # gives the sampling grid up to the perspective division.
+    # The geometry is at least float32: a bf16 feature map (bf16 autocast) is sampled at float32 points, in float32,
+    # and comes back in bf16. A bf16 grid puts samples up to 0.15 px off on an 80-pixel-wide map (8-bit mantissa);
+    # torch's CPU grid_sample also misreads bf16 channels-last input (NaN with two threads; test_geometry.py).
+    geometry_dtype = torch.promote_types(src.dtype, torch.float32)
     to_grid = torch.tensor(
         [[2.0 / (width_src - 1), 0.0, -1.0], [0.0, 2.0 / (height_src - 1), -1.0], [0.0, 0.0, 1.0]],
-        dtype=src.dtype,
+        dtype=geometry_dtype,
         device=src.device,
     )
-    grid_H_dst = to_grid @ src_H_dst.to(src.dtype)
+    grid_H_dst = to_grid @ src_H_dst.to(geometry_dtype)
     grid, inv_w = _sampling_grid(grid_H_dst, height, width, eps)  # planes (B, 2, H, W): grid_sample reads any strides
-    if src.device.type == "cpu" and src.dtype in (torch.bfloat16, torch.float16) and not src.is_contiguous():
-        # torch's CPU grid_sample misreads a bf16 channels-last input (wrong values with one thread, NaN with two;
-        # torch 2.13 and 2.14, test_geometry.py): a reduced-precision feature map is sampled from a contiguous copy
-        src = src.contiguous()
-    warped = F.grid_sample(src, grid.permute(0, 2, 3, 1), mode="bilinear", padding_mode="zeros", align_corners=True)
+    warped = F.grid_sample(src.to(geometry_dtype), grid.permute(0, 2, 3, 1), mode="bilinear", padding_mode="zeros",
+                           align_corners=True).to(src.dtype)
     if not with_valid:
         return warped, None
     with torch.no_grad():
