@@ -3,7 +3,8 @@
 # training stops at the first validation at or below cpu_reference's val EPE, 0.0177; callbacks/stop_at_target.yaml).
 # On a 2-core AMD EPYC with AVX512-BF16 (2026-12-19): val EPE 0.0175 reached 32.8 min after the command, data
 # generation included; cpu_reference, the same machine and evening: 0.0177 first reached after 67.8 min (0.48x;
-# one run each, README, "Training and evaluation").
+# one run each, README, "Training and evaluation"). With the warp's float32 geometry under bf16 (2026-12-20, a slower
+# spell of that machine: generation and epochs 25-45 % slower): 0.0159 at 38.9 min, test medians about half as large.
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
