@@ -63,6 +63,14 @@ def check_image_size(data_hw, net, where: str) -> None:
         )
 
 
+def boolean_setting(cfg: DictConfig, name: str, default: bool) -> bool:
+    """The top-level setting ``name``, which must be true or false (:class:`ConfigError` naming it otherwise)."""
+    value = cfg.get(name, default)
+    if not isinstance(value, bool):
+        raise ConfigError(f"{name}={value!r} must be true or false")
+    return value
+
+
 def compile_settings(cfg: DictConfig) -> CompileSettings:
     """The ``compile`` node, checked: a bad value raises :class:`ConfigError` naming it."""
     node = cfg.get("compile")
@@ -176,13 +184,9 @@ def train(cfg: DictConfig) -> dict:
     ``RUN_DIR/config.yaml`` (the resolved config, from which evaluate, export and report rebuild the network) is
     written once the config has been checked, before any data is generated.
     """
-    space_to_depth = cfg.get("space_to_depth", True)
-    if not isinstance(space_to_depth, bool):
-        raise ConfigError(f"space_to_depth={space_to_depth!r} must be true or false")
+    space_to_depth = boolean_setting(cfg, "space_to_depth", True)
     compiled = compile_settings(cfg)
-    channels_last = cfg.get("channels_last", False)
-    if not isinstance(channels_last, bool):
-        raise ConfigError(f"channels_last={channels_last!r} must be true or false")
+    channels_last = boolean_setting(cfg, "channels_last", False)
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
