@@ -6,7 +6,9 @@ For every paper row (Tables I, II and IV):
   and under bf16 autocast, in float32 with the first layers' space-to-depth training pass turned off
   (``posenet_lab.models.layers.space_to_depth_training``: what that setting buys), and in both precisions with the
   network in channels-last memory format (training's ``channels_last=true``);
-- batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program and a TorchScript trace;
+- batch-1 inference in eager mode, ONNX Runtime, a ``torch.export`` program, a TorchScript trace and
+  ``compile_for_inference`` (inductor, the weights frozen in: evaluation's ``backend=inductor``), with the seconds
+  of that compilation (``--no-inductor`` leaves it out; it needs a C++ compiler on a CPU);
 - with ``--compile [BACKEND]``, the float32 and bf16 steps with training's ``compile.enabled=true`` (timed in turn
   with the others) and the seconds of their compilation.
 
@@ -44,6 +46,7 @@ from posenet_lab.precision import native_bf16
 from posenet_lab.training import PoseNetModule
 from posenet_lab.training.compiled import CompileSettings
 from posenet_lab.models.export import (
+    compile_for_inference,
     example_inputs,
     export_onnx,
     export_program,
@@ -121,7 +124,8 @@ def without_space_to_depth(step):
     return run
 
 
-def inference_forms(model, workdir: Path) -> dict:
+def inference_forms(model, workdir: Path, inductor: bool = True) -> tuple[dict, dict[str, float]]:
+    """The batch-1 inference forms, and the seconds the inductor form's compilation (its first call) takes."""
     model = model.eval()
     inputs = example_inputs(model, batch=1)
     exported = export_program(model, workdir / "model.pt2")
@@ -129,12 +133,21 @@ def inference_forms(model, workdir: Path) -> dict:
     traced = export_torchscript(model, workdir / "model.torchscript.pt")
     session = onnx_session(export_onnx(model, workdir / "model.onnx", program=exported))
     feeds = {name: x.numpy() for name, x in zip(("img1", "img2", "pose"), inputs)}
-    return {
+    forms = {
         "eager": lambda: model(*inputs),
         "onnxruntime": lambda: session.run(None, feeds),
         "torch_export": lambda: program(*inputs),
         "torchscript": lambda: traced(*inputs),
     }
+    seconds = {}
+    if inductor:
+        torch._dynamo.reset()  # each row is a new module: a fresh cache keeps dynamo under its recompile limit
+        compiled = compile_for_inference(model)
+        start = time.perf_counter()
+        compiled(*inputs)
+        seconds["inductor_compile_s"] = time.perf_counter() - start
+        forms["inductor"] = lambda: compiled(*inputs)
+    return forms, seconds
 
 
 def published_forms(published, name: str, model, batch) -> dict[str, Callable]:
@@ -169,10 +182,12 @@ def compiled_steps(model, batch, device: str, backend: str) -> tuple[dict[str, C
     return steps, seconds
 
 
-def bench_row(name: str, repeats: int, devices: list[str], published=None, compile_backend: str | None = None) -> dict:
+def bench_row(name: str, repeats: int, devices: list[str], published=None, compile_backend: str | None = None,
+              inductor: bool = True) -> dict:
     """One row's figures. The published implementation's training step and inference (``published``: its
     modules, :func:`benchmarks.published.load`) are timed in turn with ours (:func:`interleaved_median_ms`);
-    with ``compile_backend`` also our steps through ``torch.compile`` (:func:`compiled_steps`)."""
+    with ``compile_backend`` also our steps through ``torch.compile`` (:func:`compiled_steps`); with ``inductor``
+    the inference form :func:`~posenet_lab.models.export.compile_for_inference`."""
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model)
     row: dict = {"model": name}
@@ -199,7 +214,9 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None, compi
             row[("" if key.startswith("published") else prefix) + key + "_ms"] = ms
     model = model.cpu()
     with tempfile.TemporaryDirectory() as tmp, torch.inference_mode():
-        forms = {f"infer_{form}": fn for form, fn in inference_forms(model, Path(tmp)).items()}
+        forms, seconds = inference_forms(model, Path(tmp), inductor)
+        forms = {f"infer_{form}": fn for form, fn in forms.items()}
+        row.update(seconds)
         if theirs:
             forms["published_infer"] = theirs["make_infer"]()
         for key, ms in interleaved_median_ms(forms, repeats, warmup=5, block=20).items():
@@ -224,8 +241,8 @@ def fmt(value) -> str:
 def table(rows: list[dict]) -> str:
     lines = [
         "| model | train step | bf16 | no space-to-depth | channels-last (bf16) | bare blocks (ref.) | published | "
-        "infer eager | ORT | torch.export | TorchScript | published |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "infer eager | ORT | torch.export | TorchScript | inductor | published |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
@@ -234,7 +251,7 @@ def table(rows: list[dict]) -> str:
             f"({fmt(r.get('train_step_bf16_channels_last_ms'))}) | {fmt(r['bare_blocks_ms'])} | "
             f"{fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
             f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
-            f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('published_infer_ms'))} |"
+            f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('infer_inductor_ms'))} | {fmt(r.get('published_infer_ms'))} |"
         )
     return "\n".join(lines)
 
@@ -249,6 +266,8 @@ def main() -> None:
     parser.add_argument("--compile", metavar="BACKEND", nargs="?", const="inductor", help="also time the steps "
                         "with training's compile.enabled=true (float32 and bf16; default backend inductor, which "
                         "needs a C++ compiler on a CPU), and the seconds their compilation takes")
+    parser.add_argument("--no-inductor", action="store_true", help="leave out the inference form compiled by "
+                        "inductor (compile_for_inference: 20-30 s of compilation per row on a CPU, a C++ compiler)")
     parser.add_argument("--default-malloc", action="store_true", help="leave glibc's malloc as it is (training "
                         "sets keep_freed_memory: posenet_lab/allocator.py)")
     args = parser.parse_args()
@@ -264,13 +283,15 @@ def main() -> None:
           f"malloc keeps freed memory: {kept}")
     rows = []
     for name in args.models.split(","):
-        rows.append(bench_row(name.strip(), args.repeats, devices, published, args.compile))
+        rows.append(bench_row(name.strip(), args.repeats, devices, published, args.compile, not args.no_inductor))
         r = rows[-1]
         print(f"{name}: train {r['train_step_ms']:.0f} (bf16 {r['train_step_bf16_ms']:.0f}, no space-to-depth "
               f"{r['train_step_plain_conv_ms']:.0f}, channels-last {r['train_step_channels_last_ms']:.0f} / bf16 "
               f"{r['train_step_bf16_channels_last_ms']:.0f}, bare blocks "
               f"{r['bare_blocks_ms']:.0f}), infer eager {r['infer_eager_ms']:.2f} ORT {r['infer_onnxruntime_ms']:.2f} "
-              f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}", flush=True)
+              f"export {r['infer_torch_export_ms']:.2f} TorchScript {r['infer_torchscript_ms']:.2f}"
+              + (f" inductor {r['infer_inductor_ms']:.2f} (compiled in {r['inductor_compile_s']:.0f} s)"
+                 if "infer_inductor_ms" in r else ""), flush=True)
         if "train_step_compiled_ms" in r:
             print(f"{name}: compiled ({args.compile}) train {r['train_step_compiled_ms']:.0f} against "
                   f"{r['train_step_ms']:.0f} eager, bf16 {r['train_step_bf16_compiled_ms']:.0f} against "
@@ -281,13 +302,13 @@ def main() -> None:
     bf16 = "native on this CPU" if native_bf16("cpu") else "emulated on this CPU: training uses float32 here"
     for r in rows:
         if "published_train_step_ms" in r:
-            best = min(r[k] for k in r if k.startswith("infer_"))
+            fastest = min((k for k in r if k.startswith("infer_")), key=r.get)
             print(f"{r['model']}: training step {r['train_step_ms'] / r['published_train_step_ms']:.2f}x the published "
                   f"implementation's in this run, timed in turn (target <= 0.5; under bf16 autocast "
                   f"{r['train_step_bf16_ms'] / r['published_train_step_ms']:.2f}x, bf16 {bf16}; with "
                   f"channels_last=true {r['train_step_channels_last_ms'] / r['published_train_step_ms']:.2f}x, bf16 "
                   f"{r['train_step_bf16_channels_last_ms'] / r['published_train_step_ms']:.2f}x), fastest batch-1 "
-                  f"inference {best / r['published_infer_ms']:.2f}x")
+                  f"inference {r[fastest] / r['published_infer_ms']:.2f}x ({fastest[len('infer_'):-len('_ms')]})")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=2) + "\n")

@@ -1,5 +1,5 @@
 # python -m posenet_lab.fly run=RUN_DIR sequence=DIR [attitude=madgwick|truth] [prior=zero|previous|truth]
-#   [backend=torch|onnx|torch_export] ["baselines=[sift,orb]"] [equalize=true]
+#   [backend=torch|onnx|torch_export|inductor] ["baselines=[sift,orb]"] [equalize=true]
 run: null                # a training run (RUN_DIR); null runs the baselines (and zero) alone
 ckpt: best               # best | last | a checkpoint path
 backend: torch           # how the network runs (posenet_lab.evaluate's backends)

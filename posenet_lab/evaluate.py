@@ -1,6 +1,6 @@
 """The paper's evaluation protocol: ``python -m posenet_lab.evaluate run=RUN_DIR data.root=DIR``.
 
-Evaluates a trained network (eager, ONNX Runtime or a ``torch.export`` program) and feature-based baselines on
+Evaluates a trained network (eager, ONNX Runtime, a ``torch.export`` program or inductor-compiled) and feature-based baselines on
 any data set, with optional IMU noise and prior pose; writes ``metrics.json`` (a top-level entry per method:
 ``network``, ``zero`` and each baseline) and ``predictions.npz`` into ``RUN_DIR/eval/<data set>/``.
 """
@@ -92,6 +92,16 @@ def torch_export_backend(net, workdir: Path):
         with torch.no_grad():
             return as_arrays(program(img1, img2, pose))
     return run
+
+
+@BACKENDS.register("inductor")
+def inductor_backend(net, workdir: Path):
+    """The network compiled by ``torch.compile``'s inductor with its weights frozen in (C++ between the kernels on a
+    CPU, which needs a C++ compiler); each batch size compiles once on its first call."""
+    from posenet_lab.models.export import as_arrays, compile_for_inference
+
+    compiled = compile_for_inference(net)
+    return lambda img1, img2, pose: as_arrays(compiled(img1, img2, pose))
 
 
 def network_runner(run_dir: Path, cfg: DictConfig, workdir: Path):

@@ -1,8 +1,10 @@
 """Helpers shared by the training tests: composed configs in tmp_path (the lightning-hydra-template's way), and a
-``torch.compile`` backend that records what it is given."""
+``torch.compile`` backend that records what it is given, and whether inductor finds a C++ compiler."""
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
@@ -10,6 +12,8 @@ from omegaconf import open_dict
 
 from posenet_lab.configs import compose
 
+# inductor compiles C++ on a CPU, with $CXX or g++ (torch._inductor.config.cpp.cxx): is there none here?
+NO_CXX = not any(shutil.which(c) for c in (os.environ.get("CXX", "g++"), "g++", "c++", "clang++"))
 SIZES = {"train": 24, "val": 8, "test": 8}  # the tiny_data fixture's split sizes (conftest.py)
 
 

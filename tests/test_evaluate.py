@@ -16,6 +16,8 @@ from posenet_lab.metrics.inliers import MAD_SCALE, inlier_mask, isoutlier_movmed
 from posenet_lab.report import main as report_main
 from posenet_lab.runs import RunError
 
+from .helpers import NO_CXX
+
 
 def reference_isoutlier(x: np.ndarray, k: int) -> np.ndarray:
     """MATLAB isoutlier(x, 'movmedian', k), written out element by element."""
@@ -162,7 +164,8 @@ def trained_run(tmp_path_factory, sharp_and_blurry):
     return run
 
 
-@pytest.mark.parametrize("backend", ["torch", "onnx"])
+@pytest.mark.parametrize("backend", ["torch", "onnx", pytest.param("inductor", marks=pytest.mark.skipif(
+    NO_CXX, reason="inductor on a CPU needs a C++ compiler"))])
 def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend):
     sharp, _ = sharp_and_blurry
     result = evaluate(eval_cfg(f"run={trained_run}", f"data.root={sharp}", f"backend={backend}", "baselines=[orb]",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import re
 
 import numpy as np
 import onnx
@@ -14,6 +15,7 @@ from posenet_lab.configs import compose
 from posenet_lab.models.export import (
     EXPORTER_LOGGERS,
     ONNX_OPSET,
+    compile_for_inference,
     example_inputs,
     export_onnx,
     export_program,
@@ -24,6 +26,8 @@ from posenet_lab.models.export import (
 )
 from posenet_lab.models.paper import ALIASES
 from posenet_lab.summary import model_names
+
+from .helpers import NO_CXX
 
 # Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
 EXPORTED = [name for name in model_names() if name not in ALIASES]
@@ -77,3 +81,32 @@ def test_onnx_inputs_and_outputs_are_named(tmp_path, caplog):
     assert not [r for r in caplog.records if r.name.startswith(EXPORTER_LOGGERS) and r.levelno < logging.WARNING]
     assert all(logging.getLogger(name).level == logging.NOTSET for name in EXPORTER_LOGGERS)
     assert ONNX_OPSET >= 17
+
+
+
+@pytest.mark.skipif(NO_CXX, reason="inductor on a CPU needs a C++ compiler")
+def test_compiled_for_inference_agrees_with_eager_with_the_weights_frozen_in():
+    """evaluate's and fly's ``backend=inductor``: the feature-pyramid cascade (its feature warps and the full-size
+    derotation) compiled with inductor's freezing gives eager's translation to float32's rounding; the generated
+    code runs the convolutions as prepacked oneDNN ops fused with their ReLU (what freezing buys on a CPU) from a
+    C++ wrapper; no gradient is kept, and inductor's global settings are as they were once the call returns."""
+    import torch._inductor.config as inductor_config
+    from torch._inductor.utils import run_and_get_code
+
+    torch._dynamo.reset()
+    torch.manual_seed(0)
+    model = instantiate(compose("train", ["model=table2_row6"]).model).eval()
+    inputs = example_inputs(model, batch=1, seed=3)
+    compiled = compile_for_inference(model)
+    first, code = run_and_get_code(compiled, *inputs)  # the compilation, and the code it generated
+    t = compiled(*inputs)
+    with torch.no_grad():
+        expected = model(*inputs)
+    assert t.shape == (1, 3) and not t.requires_grad
+    torch.testing.assert_close(t, expected, atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(first, t, atol=0, rtol=0)
+    code = "\n".join(code)
+    assert "inductor_entry_impl" in code  # the C++ wrapper's entry point: no Python between the kernels
+    if torch.backends.mkldnn.is_available():  # a convolution prepacked and fused with its ReLU, as oneDNN runs it
+        assert re.search(r"_convolution_pointwise(\.default)?\([^;\n]*[\"']relu[\"']", code), code[:2000]
+    assert inductor_config.freezing is False and inductor_config.cpp_wrapper is False

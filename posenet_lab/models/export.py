@@ -96,6 +96,30 @@ def export_torchscript(model: nn.Module, path: str | Path) -> torch.jit.ScriptMo
     return traced
 
 
+def compile_for_inference(model: nn.Module):
+    """``model`` through ``torch.compile``'s inductor, for inference: ``(img1, img2, pose) -> outputs``, without
+    gradients, the same values as eager to float32's rounding.
+
+    The weights are frozen into the compiled graph as constants (inductor's ``freezing``), which on a CPU lets it
+    prepack the convolutions' weights for oneDNN once and fuse each with its ReLU; on a CPU the code between the
+    kernels is C++ (``cpp_wrapper``) instead of Python, which is a good part of a batch-1 call. Both settings apply
+    only while this function's calls run. Shapes are static: each new batch size compiles once (20-30 s on a
+    2-core CPU, which needs a C++ compiler), and the weights are those at that first call: a network trained further
+    must be compiled again. ``python -m benchmarks.models`` times it beside eager, ONNX Runtime and the exports.
+    """
+    import torch._inductor.config as inductor_config
+
+    model = model.eval()
+    on_cpu = all(t.device.type == "cpu" for t in [*model.parameters(), *model.buffers()])
+    settings = {"freezing": True, "cpp_wrapper": on_cpu}
+    compiled = torch.compile(model, dynamic=False)
+
+    def run(img1: Tensor, img2: Tensor, pose: Tensor):
+        with torch.no_grad(), inductor_config.patch(settings):
+            return compiled(img1, img2, pose)
+    return run
+
+
 def onnx_session(path: str | Path, threads: int | None = None):
     """An ONNX Runtime CPU session for an exported file."""
     import onnxruntime as ort
