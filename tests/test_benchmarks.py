@@ -17,7 +17,9 @@ from benchmarks import gpu_check
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="the dry run is what a machine without a GPU runs")
 def test_gpu_check_dry_runs_every_code_path_on_the_cpu(tmp_path, capsys):
-    results = gpu_check.main(["--rows", "table1_row6", "--out", str(tmp_path / "g.json")])
+    # A budget no machine runs out of: with the default 270 s a loaded machine skipped steps and failed this test (the
+    # budget's skipping is the next test's, with a budget of 0).
+    results = gpu_check.main(["--rows", "table1_row6", "--budget-s", "1e9", "--out", str(tmp_path / "g.json")])
     printed = capsys.readouterr().out
     assert "no GPU found" in printed and "| table1_row6 (Table I row 6) |" in printed
     assert results["dry_run"] is True and json.loads((tmp_path / "g.json").read_text())["device"] == "cpu (dry run)"
