@@ -5,6 +5,8 @@
 # generation included; cpu_reference, the same machine and evening: 0.0177 first reached after 67.8 min (0.48x;
 # one run each, README, "Training and evaluation"). With the warp's float32 geometry under bf16 (2026-12-20, a slower
 # spell of that machine: generation and epochs 25-45 % slower): 0.0159 at 38.9 min, test medians about half as large.
+# Both in one later session, one after the other (2026-12-20): cpu_fast 0.0159 at 35.2 min, cpu_reference
+# 0.0159 (its first at or below 0.0177) at 75.3 min: 0.47x, each run repeating its earlier curve to the digit.
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
