@@ -251,7 +251,8 @@ def table(rows: list[dict]) -> str:
             f"({fmt(r.get('train_step_bf16_channels_last_ms'))}) | {fmt(r['bare_blocks_ms'])} | "
             f"{fmt(r.get('published_train_step_ms'))} | {fmt(r['infer_eager_ms'])} | "
             f"{fmt(r['infer_onnxruntime_ms'])} | {fmt(r['infer_torch_export_ms'])} | "
-            f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('infer_inductor_ms'))} | {fmt(r.get('published_infer_ms'))} |"
+            f"{fmt(r['infer_torchscript_ms'])} | {fmt(r.get('infer_inductor_ms'))} | "
+            f"{fmt(r.get('published_infer_ms'))} |"
         )
     return "\n".join(lines)
 
@@ -267,7 +268,7 @@ def main() -> None:
                         "with training's compile.enabled=true (float32 and bf16; default backend inductor, which "
                         "needs a C++ compiler on a CPU), and the seconds their compilation takes")
     parser.add_argument("--no-inductor", action="store_true", help="leave out the inference form compiled by "
-                        "inductor (compile_for_inference: 20-30 s of compilation per row on a CPU, a C++ compiler)")
+                        "inductor (compile_for_inference: 20-45 s of compilation per row on a CPU, a C++ compiler)")
     parser.add_argument("--default-malloc", action="store_true", help="leave glibc's malloc as it is (training "
                         "sets keep_freed_memory: posenet_lab/allocator.py)")
     args = parser.parse_args()

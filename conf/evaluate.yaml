@@ -3,7 +3,7 @@ run: null                # a training run (RUN_DIR); null evaluates the baseline
 ckpt: best               # best | last | calibrated (posenet_lab.calibrate) | a checkpoint path
 backend: torch           # torch (eager) | onnx (ONNX Runtime) | torch_export (a torch.export program) | inductor
                          # (torch.compile, weights frozen in: the fastest at batch 1 on a CPU, python -m
-                         # benchmarks.models; compiles once per batch size, 20-30 s there, with a C++ compiler)
+                         # benchmarks.models; compiles once per batch size, 20-45 s there, with a C++ compiler)
 data:
   root: ???              # one data set: a native (zarr) folder, or PoseNet_Planar folders
   format: native         # native | posenet_planar

@@ -1,8 +1,8 @@
 """The paper's evaluation protocol: ``python -m posenet_lab.evaluate run=RUN_DIR data.root=DIR``.
 
-Evaluates a trained network (eager, ONNX Runtime, a ``torch.export`` program or inductor-compiled) and feature-based baselines on
-any data set, with optional IMU noise and prior pose; writes ``metrics.json`` (a top-level entry per method:
-``network``, ``zero`` and each baseline) and ``predictions.npz`` into ``RUN_DIR/eval/<data set>/``.
+Evaluates a trained network (eager, ONNX Runtime, a ``torch.export`` program or compiled by inductor) and
+feature-based baselines on any data set, with optional IMU noise and prior pose; writes ``metrics.json`` (a top-level
+entry per method: ``network``, ``zero`` and each baseline) and ``predictions.npz`` into ``RUN_DIR/eval/<data set>/``.
 """
 
 from __future__ import annotations

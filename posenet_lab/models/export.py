@@ -103,7 +103,7 @@ def compile_for_inference(model: nn.Module):
     The weights are frozen into the compiled graph as constants (inductor's ``freezing``), which on a CPU lets it
     prepack the convolutions' weights for oneDNN once and fuse each with its ReLU; on a CPU the code between the
     kernels is C++ (``cpp_wrapper``) instead of Python, which is a good part of a batch-1 call. Both settings apply
-    only while this function's calls run. Shapes are static: each new batch size compiles once (20-30 s on a
+    only while this function's calls run. Shapes are static: each new batch size compiles once (20-45 s on a
     2-core CPU, which needs a C++ compiler), and the weights are those at that first call: a network trained further
     must be compiled again. ``python -m benchmarks.models`` times it beside eager, ONNX Runtime and the exports.
     """
