@@ -29,7 +29,6 @@ import argparse
 import copy
 import json
 import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -143,10 +142,8 @@ def inference_forms(model, workdir: Path, inductor: bool = True) -> tuple[dict, 
     if inductor:
         torch._dynamo.reset()  # each row is a new module: a fresh cache keeps dynamo under its recompile limit
         compiled = compile_for_inference(model)
-        start = time.perf_counter()
-        compiled(*inputs)
-        seconds["inductor_compile_s"] = time.perf_counter() - start
         forms["inductor"] = lambda: compiled(*inputs)
+        seconds["inductor_compile_s"] = median_ms(forms["inductor"], 1, warmup=0) / 1000  # the compilation
     return forms, seconds
 
 
@@ -176,9 +173,7 @@ def compiled_steps(model, batch, device: str, backend: str) -> tuple[dict[str, C
     for key, bf16, compile_key in (("train_step_compiled", False, "compile_s"),
                                    ("train_step_bf16_compiled", True, "compile_bf16_s")):
         steps[key] = make_step(model, batch, bf16, device, CompileSettings(enabled=True, backend=backend))
-        start = time.perf_counter()
-        steps[key]()
-        seconds[compile_key] = time.perf_counter() - start
+        seconds[compile_key] = median_ms(steps[key], 1, warmup=0) / 1000  # the first call: the compilation
     return steps, seconds
 
 
