@@ -36,7 +36,7 @@ space_to_depth: true       # strided first layers of few channels train as strid
                            # an AVX-512 one (7x7/4 layer of 1 channel, batch 32, forward + backward: 10.2 ms against
                            # 5.8 plain), where false is faster. Inference and export always run the plain convolution
 channels_last: false       # the network's weights (and so its activations) in channels-last memory format, the layout
-                           # GPU tensor-core convolutions prefer; no steady gain on a 2-core CPU (README, -15 % to +6 %
+                           # GPU tensor-core convolutions prefer; no steady gain on a 2-core CPU (docs/measurements.md: -15 % to +6 %
                            # per row and run). gpu_paper sets it
 compile:                   # torch.compile of the training step's network and loss (posenet_lab/training/compiled.py);
   enabled: false           # on a 2-core CPU it does not pay (README, "Compiled training step"); make gpu-check prints
