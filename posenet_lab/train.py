@@ -89,9 +89,10 @@ def build_module(cfg: DictConfig, net, figure_dir: Path, compiled: CompileSettin
     try:
         loss = instantiate(cfg.loss)
         settings = OmegaConf.to_container(cfg.optimizer, resolve=True)
-        warmup_steps = settings.pop("warmup_steps", 0)
-        if not isinstance(warmup_steps, int) or warmup_steps < 0:
-            raise ConfigError(f"optimizer.warmup_steps={warmup_steps!r} must be a whole number >= 0")
+        warmup = {key: settings.pop(key, 0) for key in ("warmup_steps", "warmup_pairs")}
+        for key, value in warmup.items():
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ConfigError(f"optimizer.{key}={value!r} must be a whole number >= 0")
         lr_scaling = (settings.pop("lr_scaling", "none"), settings.pop("reference_batch_size", 16))
         optimizer = instantiate(settings)
         if cfg.get("scheduler") is not None:
@@ -104,7 +105,7 @@ def build_module(cfg: DictConfig, net, figure_dir: Path, compiled: CompileSettin
             scheduler = instantiate(settings)
         return PoseNetModule(
             net, loss=loss, optimizer=optimizer, scheduler=scheduler, scheduler_interval=interval,
-            scheduler_run_length=run_length, warmup_steps=warmup_steps, lr_scaling=lr_scaling,
+            scheduler_run_length=run_length, **warmup, lr_scaling=lr_scaling,
             bidirectional=bool(cfg.bidirectional),
             figure_every_n_epochs=int(cfg.figure_every_n_epochs), figure_dir=str(figure_dir),
             compile_settings=compiled,

@@ -215,6 +215,28 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
     assert moves == pytest.approx([0.01 / 4, 0.01 * 2 / 4, 0.01], rel=1e-3)
 
 
+@pytest.mark.parametrize("batch,world,accumulate,steps", [(16, 1, 1, 16), (64, 1, 1, 4), (32, 2, 1, 4), (48, 1, 2, 3)])
+def test_warmup_in_pairs_ramps_over_the_same_data_at_any_global_batch(tmp_path, tiny_data, batch, world, accumulate,
+                                                                      steps):
+    from types import SimpleNamespace
+
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_pairs=256")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    factors = []
+    for step in range(steps + 2):
+        module.trainer = SimpleNamespace(global_step=step, datamodule=SimpleNamespace(batch_size=batch),
+                                         world_size=world, accumulate_grad_batches=accumulate)
+        factors.append(module.warmup_factor(step))
+    assert module.warmup_length() == steps  # 256 pairs over the global batch, rounded up (96 pairs: 2.67 -> 3)
+    assert factors == pytest.approx([(k + 1) / steps for k in range(steps)] + [1.0, 1.0])
+    by_steps = build_module(make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_steps=16"),
+                            instantiate(cfg.model), tmp_path / "figures")
+    if batch * world * accumulate == 16:  # at the batch it was written for, a ramp in pairs is the ramp in steps
+        assert factors == pytest.approx([by_steps.warmup_factor(step) for step in range(steps + 2)])
+
+
 def test_validation_metrics_are_float32_under_bf16_autocast(tmp_path, tiny_data):
     from posenet_lab.data import PairDataset
     from posenet_lab.metrics import epe_world
@@ -275,6 +297,9 @@ def test_lr_scaling_follows_the_global_batch(tmp_path, tiny_data, rule, batch, w
     ("+scheduler.run_length=T_max", "scheduler.run_length='T_max' is not an argument of the scheduler"),
     ("scheduler=cosine_steps +scheduler.T_max=30", "scheduler.run_length='T_max' must name .*drop scheduler.T_max"),
     ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),
+    ("optimizer.warmup_pairs=1.5", "optimizer.warmup_pairs=1.5 must be a whole number"),
+    ("optimizer.warmup_steps=5 optimizer.warmup_pairs=80",
+     "optimizer.warmup_steps=5 and optimizer.warmup_pairs=80: give the warm-up's length one way"),
     ("+optimizer.momentum=0.9", "optimizer: .*momentum"),
     ("+scheduler.step_size=3", "scheduler: .*step_size.* drop it with '~scheduler.step_size'"),
     ("scheduler.interval=batch", "scheduler.interval='batch' must be epoch or step"),

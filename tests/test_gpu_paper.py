@@ -38,7 +38,7 @@ def test_gpu_paper_is_its_paper_row_at_the_paper_sample_count(row):
 def test_gpu_paper_trains_on_the_cpu_through_the_same_code(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "experiment=gpu_paper/table2_row6", "data.generate=quick",
                    "trainer.accelerator=cpu", "trainer.precision=bf16-mixed", "data.batch_size=4",
-                   "optimizer.warmup_steps=0", *short())
+                   "optimizer.warmup_pairs=0", *short())
     result = train(cfg)
     assert result["global_step"] == 2 and math.isfinite(result["metrics"]["train/loss"])
     # batch 4 against the reference 16: the square-root rule halves the paper's 2e-4

@@ -17,7 +17,8 @@
 #     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
 #     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors.
 #     The same outliers make val/epe move by a few 1e-4 between late epochs (0.0175 then 0.0182 in the run above);
-#   - lr 1e-3 (cpu_reference: 5e-4) ramped up over 250 steps and annealed by a cosine per step over the 6 epochs;
+#   - lr 1e-3 (cpu_reference: 5e-4) ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per
+#     step over the 6 epochs;
 #   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #     the test split is generated when the test stage begins, after training;
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
@@ -46,7 +47,7 @@ callbacks:
     stopping_threshold: 0.0177  # cpu_reference's val EPE
 optimizer:
   lr: 1.0e-3
-  warmup_steps: 250
+  warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32
 trainer:
   max_epochs: 6
   precision: ${bf16_where_native:${.accelerator}}

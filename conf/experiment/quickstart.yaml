@@ -4,7 +4,7 @@
 # val EPE under half of predicting zero translation; see the README).
 #
 # The recipe is set for time to quality: a higher learning rate than the paper's 2e-4, ramped up over the first two
-# epochs (optimizer.warmup_steps) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
+# epochs (optimizer.warmup_pairs) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
 # Measured, seeds 0/1/2 (val EPE / zero's), Intel machine: torch 2.13.0 0.406 / 0.433 / 0.443, torch 2.14.1
 # 0.427 / 0.514 / 0.433; AMD machine, with the faster step (space-to-depth, planar sampling grid): 0.422 / 0.434 /
 # 0.418 under both torch 2.13.0 and 2.14.1; AMD machine with AVX-512 and AVX512-BF16 (float32 here too): 0.428 / 0.463 /
@@ -29,7 +29,7 @@ data:
   num_workers: 0  # 149 s against 170 s for the same 7 epochs, the same val/epe (2-core AMD EPYC)
 optimizer:
   lr: 1.2e-3
-  warmup_steps: 128  # two epochs of 64 steps (1,024 pairs, batch 16)
+  warmup_pairs: 2048  # two epochs of 1,024 pairs (128 steps of 16)
 trainer:
   max_epochs: 7
 figure_every_n_epochs: 7

@@ -6,5 +6,6 @@ lr: 2.0e-4
 betas: [0.9, 0.999]
 weight_decay: 0.0
 warmup_steps: 0    # linear warm-up of the learning rate over the first N optimizer steps (0: none)
+warmup_pairs: 0    # or over the first N training pairs: ceil(N / global batch) steps, the same data at any batch
 lr_scaling: none          # lr is for a global batch of reference_batch_size; at another: linear | sqrt | none
 reference_batch_size: 16  # the paper's batch

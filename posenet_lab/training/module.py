@@ -61,6 +61,8 @@ class PoseNetModule(L.LightningModule):
             with the run's length in scheduler intervals (optimizer steps, or epochs), once the trainer knows it;
             ``None``: the config gives the length. So a schedule spans the run at any batch size or data size.
         warmup_steps: linear warm-up of the learning rate over the first optimizer steps.
+        warmup_pairs: the same warm-up given in training pairs instead (``warmup_steps`` must then be 0): it lasts
+            ``ceil(warmup_pairs / global batch)`` steps, so a recipe's ramp covers the same data at any batch size.
         lr_scaling: ``(rule, reference_batch_size)``: the optimizer's ``lr`` is for a global batch (batch size x
             processes x accumulated batches) of ``reference_batch_size``; at another global batch it is scaled by
             the ratio (``linear``, Goyal et al. 2017), its square root (``sqrt``, Krizhevsky 2014) or not (``none``).
@@ -80,6 +82,7 @@ class PoseNetModule(L.LightningModule):
         scheduler_interval: str = "epoch",
         scheduler_run_length: str | None = None,
         warmup_steps: int = 0,
+        warmup_pairs: int = 0,
         lr_scaling: tuple[str, int] = ("none", 16),
         bidirectional: bool = True,
         figure_every_n_epochs: int = 5,
@@ -95,7 +98,11 @@ class PoseNetModule(L.LightningModule):
         self.optimizer_factory, self.scheduler_factory = optimizer, scheduler
         self.scheduler_interval = scheduler_interval
         self.scheduler_run_length = scheduler_run_length
-        self.warmup_steps = int(warmup_steps)  # optimizer.warmup_steps, checked by train.build_module
+        self.warmup_steps = int(warmup_steps)  # optimizer.warmup_steps and warmup_pairs, checked by train.build_module
+        self.warmup_pairs = int(warmup_pairs)
+        if self.warmup_steps and self.warmup_pairs:
+            raise ValueError(f"optimizer.warmup_steps={self.warmup_steps} and optimizer.warmup_pairs={self.warmup_pairs}"
+                             ": give the warm-up's length one way and set the other to 0")
         self.lr_scaling = (str(lr_scaling[0]), int(lr_scaling[1]))
         if self.lr_scaling[0] not in LR_SCALING or self.lr_scaling[1] < 1:
             raise ValueError(f"optimizer.lr_scaling={self.lr_scaling[0]!r} must be one of {sorted(LR_SCALING)} and "
@@ -267,10 +274,20 @@ class PoseNetModule(L.LightningModule):
                              f"(trainer.max_epochs or trainer.max_steps), got {length!r}")
         return {self.scheduler_run_length: int(length)}
 
+    def warmup_length(self) -> int:
+        """The warm-up's length in optimizer steps: ``optimizer.warmup_steps``, or ``optimizer.warmup_pairs`` over
+        the global batch, rounded up (16 pairs per step: 4,000 pairs are 250 steps; at 128, 32)."""
+        if self.warmup_pairs:
+            return math.ceil(self.warmup_pairs / self.global_batch())
+        return self.warmup_steps
+
     def warmup_factor(self, step: int) -> float:
         """The share of the scheduled learning rate that optimizer step ``step`` (from 0) uses: a linear ramp
-        ``(step + 1) / warmup_steps`` over the first ``optimizer.warmup_steps`` steps, then 1."""
-        return 1.0 if step >= self.warmup_steps else (step + 1) / self.warmup_steps
+        ``(step + 1) / length`` over the first :meth:`warmup_length` steps, then 1."""
+        if not (self.warmup_steps or self.warmup_pairs):
+            return 1.0
+        length = self.warmup_length()
+        return 1.0 if step >= length else (step + 1) / length
 
     def optimizer_step(self, epoch, batch_idx, optimizer, optimizer_closure=None) -> None:
         # Warm-up scales the step, not the schedule: the scheduler keeps its own learning rate, restored after.

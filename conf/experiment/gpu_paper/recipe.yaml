@@ -3,7 +3,7 @@
 # directions; the paper's halving after epochs 5, 10, 15 and 20, which counts samples, not steps) on one GPU, in
 # fewer, larger steps. Not a run of its own: choose a row, e.g. experiment=gpu_paper/table2_row6.
 #   - batch 256 (16x the paper's) with the learning rate scaled by the square root of the batch ratio (2e-4 -> 8e-4)
-#     and ramped up over the first epoch's 320 steps;
+#     and ramped up over about the first epoch's pairs (320 steps at batch 256, and as many pairs at any other);
 #   - the stored set held on the GPU as uint8 (data.cache=device: about 12 GB for 82k pairs), no loader workers;
 #   - bf16 autocast for the convolutions (the geometry stays float32) on GPUs with bf16 arithmetic (compute
 #     capability 8.0+), float32 on older ones (posenet_lab/precision.py); weights and activations channels-last.
@@ -18,7 +18,7 @@ data:
 optimizer:
   lr_scaling: sqrt
   reference_batch_size: 16
-  warmup_steps: 320
+  warmup_pairs: 81920  # about the first epoch (82,172 pairs): 320 steps of 256
 trainer:
   accelerator: gpu
   precision: ${bf16_where_native:${.accelerator}}
