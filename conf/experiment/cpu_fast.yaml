@@ -3,8 +3,9 @@
 # training stops at the first validation at or below cpu_reference's val EPE, 0.0177; callbacks/stop_at_target.yaml).
 # On a 2-core AMD EPYC with AVX512-BF16 (2026-12-19): val EPE 0.0175 reached 32.8 min after the command, data
 # generation included; cpu_reference, the same machine and evening: 0.0177 first reached after 67.8 min (0.48x;
-# one run each, docs/measurements.md, "Training and evaluation"). With the warp's float32 geometry under bf16 (2026-12-20, a slower
-# spell of that machine: generation and epochs 25-45 % slower): 0.0159 at 38.9 min, test medians about half as large.
+# one run each, docs/measurements.md, "Training and evaluation"). With the warp's float32 geometry under bf16
+# (2026-12-20, a slower spell of that machine: generation and epochs 25-45 % slower): 0.0159 at 38.9 min, test
+# medians about half as large.
 # Both in one later session, one after the other (2026-12-20): cpu_fast 0.0159 at 35.2 min, cpu_reference
 # 0.0159 (its first at or below 0.0177) at 75.3 min: 0.47x, each run repeating its earlier curve to the digit.
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and

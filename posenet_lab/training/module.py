@@ -101,8 +101,9 @@ class PoseNetModule(L.LightningModule):
         self.warmup_steps = int(warmup_steps)  # optimizer.warmup_steps and warmup_pairs, checked by train.build_module
         self.warmup_pairs = int(warmup_pairs)
         if self.warmup_steps and self.warmup_pairs:
-            raise ValueError(f"optimizer.warmup_steps={self.warmup_steps} and optimizer.warmup_pairs={self.warmup_pairs}"
-                             ": give the warm-up's length one way and set the other to 0")
+            raise ValueError(f"optimizer.warmup_steps={self.warmup_steps} and "
+                             f"optimizer.warmup_pairs={self.warmup_pairs}: give the warm-up's length one way and set "
+                             "the other to 0")
         self.lr_scaling = (str(lr_scaling[0]), int(lr_scaling[1]))
         if self.lr_scaling[0] not in LR_SCALING or self.lr_scaling[1] < 1:
             raise ValueError(f"optimizer.lr_scaling={self.lr_scaling[0]!r} must be one of {sorted(LR_SCALING)} and "
