@@ -231,9 +231,9 @@ def test_warmup_in_pairs_ramps_over_the_same_data_at_any_global_batch(tmp_path, 
         factors.append(module.warmup_factor(step))
     assert module.warmup_length() == steps  # 256 pairs over the global batch, rounded up (96 pairs: 2.67 -> 3)
     assert factors == pytest.approx([(k + 1) / steps for k in range(steps)] + [1.0, 1.0])
-    by_steps = build_module(make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_steps=16"),
-                            instantiate(cfg.model), tmp_path / "figures")
     if batch * world * accumulate == 16:  # at the batch it was written for, a ramp in pairs is the ramp in steps
+        by_steps = build_module(make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_steps=16"),
+                                instantiate(cfg.model), tmp_path / "figures")
         assert factors == pytest.approx([by_steps.warmup_factor(step) for step in range(steps + 2)])
 
 

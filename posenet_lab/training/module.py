@@ -285,9 +285,7 @@ class PoseNetModule(L.LightningModule):
     def warmup_factor(self, step: int) -> float:
         """The share of the scheduled learning rate that optimizer step ``step`` (from 0) uses: a linear ramp
         ``(step + 1) / length`` over the first :meth:`warmup_length` steps, then 1."""
-        if not (self.warmup_steps or self.warmup_pairs):
-            return 1.0
-        length = self.warmup_length()
+        length = self.warmup_length()  # 0 without a warm-up: every step then has the full rate
         return 1.0 if step >= length else (step + 1) / length
 
     def optimizer_step(self, epoch, batch_idx, optimizer, optimizer_closure=None) -> None:
