@@ -25,13 +25,19 @@
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
 #     steps; the geometry stays float32), float32 elsewhere, where bf16 is 3-8x slower
 #     (posenet_lab/precision.py).
-# All 6 epochs instead: callbacks=no_progress.
+#   - validated, checkpointed, tested and exported as an exponential moving average of the weights (decay 0.999,
+#     about the last 1,000 steps; callbacks/ema.yaml), every half epoch (trainer.val_check_interval, about 8 s
+#     each). On one cached data root (2026-12-20) the average's val EPE per half epoch from 3.5 epochs on was 0.0209,
+#     0.0184, 0.0161, 0.0143 against the weights' own 0.0203, 0.0190, 0.0197, 0.0159: it falls steadily where the
+#     weights' moves by up to 5e-3, and it reaches 0.0177 at 4.5 epochs instead of 5. A 5-epoch cosine with the
+#     average was behind (0.0201 at 4 epochs).
+# All 6 epochs instead: callbacks=[no_progress,ema].
 defaults:
   - override /data: paper
   - override /model: table2_row6
   - override /loss: supervised_tails
   - override /scheduler: cosine_steps
-  - override /callbacks: [no_progress, stop_at_target]
+  - override /callbacks: [no_progress, stop_at_target, ema]
 
 tags: [cpu_fast]
 data:
@@ -51,6 +57,7 @@ optimizer:
   warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32
 trainer:
   max_epochs: 6
+  val_check_interval: 0.5  # the average is validated every half epoch: the run stops at the first at or below 0.0177
   precision: ${bf16_where_native:${.accelerator}}
   enable_progress_bar: false
   log_every_n_steps: 50

@@ -1,0 +1,10 @@
+# An exponential moving average of the weights (posenet_lab/training/averaging.py: Lightning's EMAWeightAveraging,
+# torch's AveragedModel): after every optimizer step avg <- decay * avg + (1 - decay) * weights. Validation, the
+# checkpoints' state_dict (hence the best checkpoint, the test and the export) and the network left after training
+# are the average; the checkpoints also keep the current weights, so a resumed run goes on with both. With decay
+# 0.999 the average spans about the last 1,000 steps. Selected beside the others:
+#   callbacks=[no_progress,stop_at_target,ema] callbacks.ema.decay=0.9995
+ema:
+  _target_: posenet_lab.training.averaging.EMAWeightAveraging
+  decay: 0.999
+  update_every_n_steps: 1

@@ -1,0 +1,118 @@
+"""The weight average (``callbacks=[...,ema]``): validated, checkpointed, tested and resumed as the average."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import lightning as L
+import pytest
+import torch
+from torch import nn
+from torch.utils.data import DataLoader, TensorDataset
+
+from posenet_lab.configs import compose
+from posenet_lab.runs import load_network, network_state
+from posenet_lab.train import train
+from posenet_lab.training.averaging import EMAWeightAveraging
+
+from .helpers import make_cfg, short
+
+
+class Regression(L.LightningModule):
+    """A linear layer fitted by SGD; its test step records the weights it is scored with."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        torch.manual_seed(0)
+        self.layer = nn.Linear(3, 1)
+        self.tested_with: list[torch.Tensor] = []
+
+    def training_step(self, batch, batch_idx):
+        x, y = batch
+        return (self.layer(x) - y).square().mean()
+
+    def validation_step(self, batch, batch_idx):
+        x, y = batch
+        self.log("val/loss", (self.layer(x) - y).square().mean())
+
+    def test_step(self, batch, batch_idx):
+        self.tested_with.append(self.layer.weight.detach().clone())
+
+    def configure_optimizers(self):
+        return torch.optim.SGD(self.parameters(), lr=0.1)
+
+
+def loader() -> DataLoader:
+    generator = torch.Generator().manual_seed(1)
+    x = torch.randn(64, 3, generator=generator)
+    return DataLoader(TensorDataset(x, x @ torch.tensor([[1.0], [-2.0], [0.5]])), batch_size=8)
+
+
+def fit(tmp_path: Path, epochs: int, ckpt_path: str | None = None) -> tuple[L.Trainer, Regression]:
+    module = Regression()
+    trainer = L.Trainer(max_epochs=epochs, callbacks=[EMAWeightAveraging(decay=0.7)], default_root_dir=tmp_path,
+                        logger=False, enable_progress_bar=False, enable_model_summary=False, accelerator="cpu",
+                        deterministic=True)
+    trainer.fit(module, train_dataloaders=loader(), val_dataloaders=loader(), ckpt_path=ckpt_path,
+                weights_only=False)
+    return trainer, module
+
+
+def checkpoint(tmp_path: Path) -> tuple[Path, dict]:
+    path = next((tmp_path / "checkpoints").glob("*.ckpt"))
+    return path, torch.load(path, weights_only=True)
+
+
+def test_the_checkpoint_holds_the_average_and_the_current_weights(tmp_path):
+    trainer, module = fit(tmp_path, epochs=2)
+    _, saved = checkpoint(tmp_path)
+    average, current = saved["state_dict"]["layer.weight"], saved["current_model_state"]["layer.weight"]
+    assert not torch.allclose(average, current)  # after 16 steps at decay 0.7 the average lags the weights
+    assert torch.equal(module.layer.weight.detach(), average)  # training ends with the average in the network
+
+
+def test_a_test_from_the_checkpoint_scores_the_average(tmp_path):
+    trainer, module = fit(tmp_path, epochs=2)
+    path, saved = checkpoint(tmp_path)
+    with torch.no_grad():
+        module.layer.weight.zero_()  # whatever the module holds, the checkpoint's weights are tested
+    trainer.test(module, dataloaders=loader(), ckpt_path=str(path), weights_only=True, verbose=False)
+    assert torch.equal(module.tested_with[0], saved["state_dict"]["layer.weight"])
+    assert not torch.equal(module.tested_with[0], saved["current_model_state"]["layer.weight"])
+
+
+def test_a_resumed_fit_goes_on_with_both_the_weights_and_the_average(tmp_path):
+    fit(tmp_path / "whole", epochs=2)
+    fit(tmp_path / "first", epochs=1)
+    first, _ = checkpoint(tmp_path / "first")
+    fit(tmp_path / "resumed", epochs=2, ckpt_path=str(first))
+    _, whole = checkpoint(tmp_path / "whole")
+    _, resumed = checkpoint(tmp_path / "resumed")
+    for part in ("state_dict", "current_model_state"):
+        assert torch.equal(whole[part]["layer.weight"], resumed[part]["layer.weight"]), part
+
+
+def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "callbacks=[no_progress,ema]", "callbacks.ema.decay=0.5",
+                   *short("trainer.limit_train_batches=3"))
+    result = train(cfg)
+    saved = torch.load(result["best_checkpoint"], weights_only=True)
+    average = network_state(saved)
+    current = {k[len("net."):]: v for k, v in saved["current_model_state"].items() if k.startswith("net.")}
+    assert any(not torch.equal(average[k], current[k]) for k in average)
+    assert "test/epe" in result["metrics"]
+    net, _ = load_network(Path(result["run_dir"]))  # what evaluate, fly and export load: the average
+    for key, value in net.state_dict().items():
+        assert torch.equal(value, average[key]), key
+    assert compose("train", ["callbacks=ema"]).callbacks.ema.decay == 0.999
+    fast = compose("train", ["experiment=cpu_fast"])  # the time-to-quality recipe validates the average
+    assert fast.callbacks.ema.decay == 0.999 and fast.trainer.val_check_interval == 0.5
+
+
+@pytest.mark.parametrize("setting", ["callbacks.ema.decay=1.5", "callbacks.ema.decay=-0.1", "callbacks.ema.decay=1",
+                                     "callbacks.ema.update_every_n_steps=0"])
+def test_a_bad_average_setting_fails_before_any_work(tmp_path, tiny_data, setting):
+    cfg = make_cfg(tmp_path, tiny_data, "callbacks=[no_progress,ema]", setting, *short())
+    with pytest.raises(Exception, match=setting.split("=")[0].lstrip("+")):
+        train(cfg)
+    assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
