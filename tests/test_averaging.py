@@ -11,6 +11,7 @@ from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 
 from posenet_lab.configs import compose
+from posenet_lab.models.export import example_inputs
 from posenet_lab.runs import load_network, network_state
 from posenet_lab.train import train
 from posenet_lab.training.averaging import EMAWeightAveraging
@@ -101,9 +102,14 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
     current = {k[len("net."):]: v for k, v in saved["current_model_state"].items() if k.startswith("net.")}
     assert any(not torch.equal(average[k], current[k]) for k in average)
     assert "test/epe" in result["metrics"]
-    net, _ = load_network(Path(result["run_dir"]))  # what evaluate, fly and export load: the average
+    run = Path(result["run_dir"])
+    net, _ = load_network(run)  # what evaluate, fly and export load: the average
     for key, value in net.state_dict().items():
         assert torch.equal(value, average[key]), key
+    inputs = example_inputs(net, batch=2)
+    program = torch.export.load(str(run / "export" / "model.pt2")).module()  # the export is the average too
+    with torch.no_grad():
+        assert torch.allclose(program(*inputs), net(*inputs), atol=1e-5)
     assert compose("train", ["callbacks=ema"]).callbacks.ema.decay == 0.999
     fast = compose("train", ["experiment=cpu_fast"])  # the time-to-quality recipe validates the average
     assert fast.callbacks.ema.decay == 0.999 and fast.trainer.val_check_interval == 0.5
@@ -113,6 +119,6 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
                                      "callbacks.ema.update_every_n_steps=0"])
 def test_a_bad_average_setting_fails_before_any_work(tmp_path, tiny_data, setting):
     cfg = make_cfg(tmp_path, tiny_data, "callbacks=[no_progress,ema]", setting, *short())
-    with pytest.raises(Exception, match=setting.split("=")[0].lstrip("+")):
+    with pytest.raises(Exception, match=setting.split("=")[0]):
         train(cfg)
     assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
