@@ -237,6 +237,18 @@ def test_warmup_in_pairs_ramps_over_the_same_data_at_any_global_batch(tmp_path, 
         assert factors == pytest.approx([by_steps.warmup_factor(step) for step in range(steps + 2)])
 
 
+def test_a_warmup_in_pairs_without_a_data_module_names_what_it_needs(tmp_path, tiny_data):
+    from types import SimpleNamespace
+
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_pairs=256")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    module.trainer = SimpleNamespace(global_step=0, datamodule=None, world_size=1, accumulate_grad_batches=1)
+    with pytest.raises(ValueError, match="optimizer.warmup_pairs count the pairs .* datamodule="):
+        module.warmup_factor(0)  # trainer.fit(module, train_dataloaders=...) leaves trainer.datamodule None
+
+
 def test_validation_metrics_are_float32_under_bf16_autocast(tmp_path, tiny_data):
     from posenet_lab.data import PairDataset
     from posenet_lab.metrics import epe_world

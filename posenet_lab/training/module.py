@@ -246,7 +246,12 @@ class PoseNetModule(L.LightningModule):
     def global_batch(self) -> int:
         """Pairs per optimizer step over all processes (before ``bidirectional`` doubles them)."""
         trainer = self.trainer
-        return trainer.datamodule.batch_size * trainer.world_size * trainer.accumulate_grad_batches
+        batch_size = getattr(getattr(trainer, "datamodule", None), "batch_size", None)
+        if batch_size is None:
+            raise ValueError("optimizer.lr_scaling and optimizer.warmup_pairs count the pairs of a step from the data "
+                             "module's batch_size: train with trainer.fit(module, datamodule=...), as "
+                             "posenet_lab.train does, not with bare dataloaders")
+        return batch_size * trainer.world_size * trainer.accumulate_grad_batches
 
     def configure_optimizers(self):
         lr = self.scaled_lr(self.global_batch()) if self.lr_scaling[0] != "none" else {}
