@@ -99,7 +99,7 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
     result = train(cfg)
     saved = torch.load(result["best_checkpoint"], weights_only=True)
     average = network_state(saved)
-    current = {k[len("net."):]: v for k, v in saved["current_model_state"].items() if k.startswith("net.")}
+    current = network_state({"state_dict": saved["current_model_state"]})
     assert any(not torch.equal(average[k], current[k]) for k in average)
     assert "test/epe" in result["metrics"]
     run = Path(result["run_dir"])
