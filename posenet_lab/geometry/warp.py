@@ -78,7 +78,9 @@ class _SamplingGrid(torch.autograd.Function):
         if grad_grid is None:
             return None, None, None, None
         grid, inv_w = ctx.saved_tensors
-        scaled = grad_grid * inv_w[:, None]  # (B, 2, H, W): D of the first two rows
+        # grid_sample's backward gives the gradient interleaved, (B, H, W, 2), which reaches here as a permuted view
+        # of planes: elementwise passes over that layout are strided (about 1.6x slower); one copy makes planes.
+        scaled = grad_grid.contiguous() * inv_w[:, None]  # (B, 2, H, W): D of the first two rows
         minus_along_w = torch.addcmul(scaled[:, 0] * grid[:, 0], scaled[:, 1], grid[:, 1])  # (B, H, W): -D_2
         height, width = grid.shape[-2:]
         u = torch.arange(width, dtype=grid.dtype, device=grid.device)
