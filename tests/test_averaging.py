@@ -49,9 +49,18 @@ def loader() -> DataLoader:
     return DataLoader(TensorDataset(x, x @ torch.tensor([[1.0], [-2.0], [0.5]])), batch_size=8)
 
 
-def fit(tmp_path: Path, epochs: int, ckpt_path: str | None = None) -> tuple[L.Trainer, Regression]:
-    module = Regression()
-    trainer = L.Trainer(max_epochs=epochs, callbacks=[EMAWeightAveraging(decay=0.7)], default_root_dir=tmp_path,
+class LargeBatchRegression(Regression):
+    """The same, saying that each of its steps is a global batch of 32 pairs (as ``PoseNetModule`` does)."""
+
+    def global_batch(self) -> int:
+        return 32
+
+
+def fit(tmp_path: Path, epochs: int, ckpt_path: str | None = None, module: L.LightningModule | None = None,
+        average: EMAWeightAveraging | None = None) -> tuple[L.Trainer, Regression]:
+    module = module or Regression()
+    average = average or EMAWeightAveraging(decay=0.7)
+    trainer = L.Trainer(max_epochs=epochs, callbacks=[average], default_root_dir=tmp_path,
                         logger=False, enable_progress_bar=False, enable_model_summary=False, accelerator="cpu",
                         deterministic=True)
     trainer.fit(module, train_dataloaders=loader(), val_dataloaders=loader(), ckpt_path=ckpt_path,
@@ -93,6 +102,26 @@ def test_a_resumed_fit_goes_on_with_both_the_weights_and_the_average(tmp_path):
         assert torch.equal(whole[part]["layer.weight"], resumed[part]["layer.weight"]), part
 
 
+def test_a_reference_batch_keeps_the_average_span_in_pairs(tmp_path):
+    # decay 0.7 for steps of 8 pairs; the module's steps are of 32: the average uses 0.7 ** 4 per step
+    fit(tmp_path / "reference", epochs=2, module=LargeBatchRegression(),
+        average=EMAWeightAveraging(decay=0.7, reference_batch_size=8))
+    fit(tmp_path / "direct", epochs=2, average=EMAWeightAveraging(decay=0.7**4))
+    fit(tmp_path / "unscaled", epochs=2, average=EMAWeightAveraging(decay=0.7))
+    _, reference = checkpoint(tmp_path / "reference")
+    _, direct = checkpoint(tmp_path / "direct")
+    _, unscaled = checkpoint(tmp_path / "unscaled")
+    assert torch.equal(reference["state_dict"]["layer.weight"], direct["state_dict"]["layer.weight"])
+    assert not torch.allclose(reference["state_dict"]["layer.weight"], unscaled["state_dict"]["layer.weight"])
+    assert EMAWeightAveraging(decay=0.999, reference_batch_size=16).step_decay(16) == 0.999  # the recipe's batch
+    assert EMAWeightAveraging(decay=0.999).step_decay(128) == 0.999  # no reference: as given
+
+
+def test_a_reference_batch_needs_a_module_that_knows_its_global_batch(tmp_path):
+    with pytest.raises(ValueError, match="callbacks.ema.reference_batch_size=8.*Regression has no global_batch"):
+        fit(tmp_path, epochs=1, average=EMAWeightAveraging(decay=0.7, reference_batch_size=8))
+
+
 def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "callbacks=[no_progress,ema]", "callbacks.ema.decay=0.5",
                    *short("trainer.limit_train_batches=3"))
@@ -111,12 +140,14 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
     with torch.no_grad():
         assert torch.allclose(program(*inputs), net(*inputs), atol=1e-5)
     assert compose("train", ["callbacks=ema"]).callbacks.ema.decay == 0.999
+    assert compose("train", ["callbacks=ema"]).callbacks.ema.reference_batch_size == 16
     fast = compose("train", ["experiment=cpu_fast"])  # the time-to-quality recipe validates the average
     assert fast.callbacks.ema.decay == 0.999 and fast.trainer.val_check_interval == 0.5
 
 
 @pytest.mark.parametrize("setting", ["callbacks.ema.decay=1.5", "callbacks.ema.decay=-0.1", "callbacks.ema.decay=1",
-                                     "callbacks.ema.update_every_n_steps=0"])
+                                     "callbacks.ema.update_every_n_steps=0", "callbacks.ema.reference_batch_size=0",
+                                     "callbacks.ema.reference_batch_size=2.5"])
 def test_a_bad_average_setting_fails_before_any_work(tmp_path, tiny_data, setting):
     cfg = make_cfg(tmp_path, tiny_data, "callbacks=[no_progress,ema]", setting, *short())
     with pytest.raises(Exception, match=setting.split("=")[0]):
