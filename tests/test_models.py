@@ -223,6 +223,36 @@ def test_the_prior_pose_is_refined_not_replaced():
     assert not torch.allclose(zero_prior.t_cam2[0], with_prior.t_cam2[0])
 
 
+@pytest.mark.parametrize("name", ["table2_row6", "table1_row6"])
+def test_each_pair_is_predicted_from_its_own_images(name):
+    # a batch is many pairs, not one: the feature pyramid runs image 1 and image 2 of every pair as one batch
+    torch.manual_seed(0)
+    model = build(name).eval()
+    img1, img2, pose = example_inputs(model, batch=3, seed=2)
+    with torch.no_grad():
+        together = model(img1, img2, pose)
+        alone = torch.cat([model(img1[k : k + 1], img2[k : k + 1], pose[k : k + 1]) for k in range(3)])
+        swapped = model(img2, img1, pose)
+    assert torch.allclose(together, alone, atol=1e-6)
+    assert not torch.allclose(together, swapped, atol=1e-4)  # which image is which still matters
+
+
+def test_a_feature_block_sees_image_1s_features_beside_the_derotated_image_2s():
+    torch.manual_seed(0)
+    model = build("table2_row6").eval()
+    img1, img2, pose = example_inputs(model, batch=2, seed=3)
+    seen = []
+    model.blocks[0].body.register_forward_hook(lambda module, inputs, output: seen.append(inputs[0]))
+    with torch.no_grad():
+        out = model.cascade(img1, img2, pose)
+        level = model.levels[0]
+        first = model.extractor(img1)[level - 1]
+        second = model.extractor(out.img2_warped[0])[level - 1]  # image 2 derotated (and moved by the prior)
+    channels = first.shape[1]
+    assert torch.allclose(seen[0][:, :channels], first, atol=1e-6)
+    assert torch.allclose(seen[0][:, channels:], second, atol=1e-6)
+
+
 def test_bf16_autocast_keeps_geometry_in_float32():
     torch.manual_seed(0)
     model = build("pyramid4").eval()
