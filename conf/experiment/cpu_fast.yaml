@@ -28,11 +28,11 @@
 #     steps; the geometry stays float32), float32 elsewhere, where bf16 is 3-8x slower
 #     (posenet_lab/precision.py).
 #   - validated, checkpointed, tested and exported as an exponential moving average of the weights (decay 0.999
-#     per step of 16 pairs, about the last 16,000 pairs at any batch size; callbacks/ema.yaml), every half epoch (trainer.val_check_interval, about 8 s
-#     each). On one cached data root (2026-12-20) the average's val EPE per half epoch from 3.5 epochs on was 0.0209,
-#     0.0184, 0.0161, 0.0143 against the weights' own 0.0203, 0.0190, 0.0197, 0.0159: it falls steadily where the
-#     weights' moves by up to 5e-3, and it reaches 0.0177 at 4.5 epochs instead of 5. A 5-epoch cosine with the
-#     average was behind (0.0201 at 4 epochs).
+#     per step of 16 pairs, about the last 16,000 pairs at any batch size; callbacks/ema.yaml), every half epoch
+#     (trainer.val_check_interval, about 8 s each). On one cached data root (2026-12-20) the average's val EPE per
+#     half epoch from 3.5 epochs on was 0.0209, 0.0184, 0.0161, 0.0143 against the weights' own 0.0203, 0.0190,
+#     0.0197, 0.0159: it falls steadily where the weights' moves by up to 5e-3, and it reaches 0.0177 at 4.5 epochs
+#     instead of 5. A 5-epoch cosine with the average was behind (0.0201 at 4 epochs).
 # All 6 epochs instead: callbacks=[no_progress,ema].
 defaults:
   - override /data: paper

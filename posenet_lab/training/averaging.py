@@ -41,9 +41,8 @@ class EMAWeightAveraging(LightningEMA):
         every = kwargs.get("update_every_n_steps", 1)
         if isinstance(every, bool) or not isinstance(every, int) or every < 1:
             raise ValueError(f"callbacks.ema.update_every_n_steps={every!r} must be a whole number of at least 1")
-        if reference_batch_size is not None and (
-            isinstance(reference_batch_size, bool) or not isinstance(reference_batch_size, int) or reference_batch_size < 1
-        ):
+        whole = isinstance(reference_batch_size, int) and not isinstance(reference_batch_size, bool)
+        if reference_batch_size is not None and not (whole and reference_batch_size >= 1):
             raise ValueError(f"callbacks.ema.reference_batch_size={reference_batch_size!r} must be null or a whole "
                              "number of pairs of at least 1 (the global batch callbacks.ema.decay is given for)")
         super().__init__(decay=float(decay), **kwargs)
@@ -63,6 +62,7 @@ class EMAWeightAveraging(LightningEMA):
                 raise ValueError(f"callbacks.ema.reference_batch_size={self.reference_batch_size} needs the module's "
                                  f"global batch; {type(pl_module).__name__} has no global_batch(): set it to null")
             decay = self.step_decay(global_batch())
+            # Lightning keeps the AveragedModel's arguments (its avg_fn among them) until this setup builds it
             self._kwargs["avg_fn"] = get_ema_avg_fn(decay=decay)
             log.info("callbacks.ema: decay %.6g per step of %d pairs (callbacks.ema.decay %.6g is for %d)", decay,
                      global_batch(), self.decay, self.reference_batch_size)
