@@ -9,7 +9,9 @@
 # Both in one later session, one after the other (2026-12-20): cpu_fast 0.0159 at 35.2 min, cpu_reference
 # 0.0159 (its first at or below 0.0177) at 75.3 min: 0.47x, each run repeating its earlier curve to the digit.
 # With the weight average validated every half epoch (below; a new session on 2026-12-20): 0.0161 at 26.9 min,
-# at 4.5 epochs (cpu_reference not run again that session: 0.36x its 75.3 min of the session before).
+# at 4.5 epochs (cpu_reference not run again that session: 0.36x its 75.3 min of the session before). The next run
+# (2026-12-21), after a change of float rounding in the warp's backward, had 0.0188 at 4.5 epochs and 0.0190 at 5:
+# between runs the late val EPE varies by more than the margin to 0.0177 (docs/measurements.md).
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
