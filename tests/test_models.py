@@ -225,7 +225,7 @@ def test_the_prior_pose_is_refined_not_replaced():
 
 @pytest.mark.parametrize("name", ["table2_row6", "table1_row6"])
 def test_each_pair_is_predicted_from_its_own_images(name):
-    # a batch is many pairs, not one: the feature pyramid runs image 1 and image 2 of every pair as one batch
+    # a batch is many pairs, not one: no pair's images reach another pair's prediction
     torch.manual_seed(0)
     model = build(name).eval()
     img1, img2, pose = example_inputs(model, batch=3, seed=2)

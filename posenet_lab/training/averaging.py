@@ -25,6 +25,11 @@ from torch.optim.swa_utils import get_ema_avg_fn
 log = logging.getLogger(__name__)
 
 
+def _whole_and_positive(value: Any) -> bool:
+    """A whole number of at least 1 (not a bool, which Python counts as an int)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
+
+
 class EMAWeightAveraging(LightningEMA):
     """Lightning's EMA callback whose test (and validate, predict) from a checkpoint scores the average.
 
@@ -39,10 +44,9 @@ class EMAWeightAveraging(LightningEMA):
             raise ValueError(f"callbacks.ema.decay={decay!r} must be a number in [0, 1): the weight of the average so "
                              "far in each update (0.999 averages about the last 1,000 steps)")
         every = kwargs.get("update_every_n_steps", 1)
-        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        if not _whole_and_positive(every):
             raise ValueError(f"callbacks.ema.update_every_n_steps={every!r} must be a whole number of at least 1")
-        whole = isinstance(reference_batch_size, int) and not isinstance(reference_batch_size, bool)
-        if reference_batch_size is not None and not (whole and reference_batch_size >= 1):
+        if reference_batch_size is not None and not _whole_and_positive(reference_batch_size):
             raise ValueError(f"callbacks.ema.reference_batch_size={reference_batch_size!r} must be null or a whole "
                              "number of pairs of at least 1 (the global batch callbacks.ema.decay is given for)")
         super().__init__(decay=float(decay), **kwargs)
@@ -57,15 +61,15 @@ class EMAWeightAveraging(LightningEMA):
 
     def setup(self, trainer: L.Trainer, pl_module: L.LightningModule, stage: str) -> None:
         if stage == "fit" and self.reference_batch_size is not None:
-            global_batch = getattr(pl_module, "global_batch", None)
-            if global_batch is None:
+            if not hasattr(pl_module, "global_batch"):
                 raise ValueError(f"callbacks.ema.reference_batch_size={self.reference_batch_size} needs the module's "
                                  f"global batch; {type(pl_module).__name__} has no global_batch(): set it to null")
-            decay = self.step_decay(global_batch())
+            global_batch = pl_module.global_batch()
+            decay = self.step_decay(global_batch)
             # Lightning keeps the AveragedModel's arguments (its avg_fn among them) until this setup builds it
             self._kwargs["avg_fn"] = get_ema_avg_fn(decay=decay)
             log.info("callbacks.ema: decay %.6g per step of %d pairs (callbacks.ema.decay %.6g is for %d)", decay,
-                     global_batch(), self.decay, self.reference_batch_size)
+                     global_batch, self.decay, self.reference_batch_size)
         super().setup(trainer, pl_module, stage)
 
     def on_load_checkpoint(self, trainer: L.Trainer, pl_module: L.LightningModule, checkpoint: dict[str, Any]) -> None:
