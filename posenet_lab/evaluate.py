@@ -24,6 +24,7 @@ from posenet_lab.baselines import MATCHERS, FeatureBaseline
 from posenet_lab.cli import reports_errors
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
+from posenet_lab.metrics.error_budget import describe
 from posenet_lab.metrics.evaluation import method_metrics
 from posenet_lab.models.cascade_io import default_intrinsics
 from posenet_lab.registry import Registry, UnknownEntryError
@@ -187,10 +188,13 @@ def evaluate(cfg: DictConfig) -> dict:
                 predictions[n].append(estimate.t_cam2[None])
                 failures[n].append(not estimate.ok)
     truth_all = np.concatenate(truth)
+    index_all = np.concatenate(index)
+    sources = dataset.sources()
+    sources = None if sources is None else [sources[i] for i in index_all]
     window = int(cfg.window)
     results: dict = {"data": str(root), "pairs": len(truth_all), "target": cfg.data.target,
                      "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": cfg.prior, "window": window}
-    arrays = {"homo8_true": truth_all, "pose_input": np.concatenate(inputs), "index": np.concatenate(index)}
+    arrays = {"homo8_true": truth_all, "pose_input": np.concatenate(inputs), "index": index_all}
     methods = {"zero": (np.zeros((len(truth_all), 3)), None, None)}
     if runner is not None:
         methods["network"] = (np.concatenate(predictions["network"]), None, seconds["network"])
@@ -200,7 +204,7 @@ def evaluate(cfg: DictConfig) -> dict:
     for n in names:
         methods[n] = (np.concatenate(predictions[n]), np.array(failures[n]), seconds[n])
     for method, (t_pred, failed, timing) in methods.items():
-        results[method] = method_metrics(t_pred, truth_all, failed, timing, window)
+        results[method] = method_metrics(t_pred, truth_all, failed, timing, window, sources, index_all)
         arrays[f"t_{method}"] = t_pred
         if failed is not None:
             arrays[f"failed_{method}"] = failed
@@ -233,6 +237,8 @@ def evaluate(cfg: DictConfig) -> dict:
         print(f"  {method:10s} std {np.round(r['epe_std'], 5).tolist()}  median|e| "
               f"{np.round(r['epe_median_abs'], 5).tolist()}  inliers {r['inlier_rate']:.3f}  "
               f"failures {r['failure_rate']:.3f}")
+    if "network" in results:
+        print(f"  network: {describe(results['network']['error_budget'])}")
     return results
 
 

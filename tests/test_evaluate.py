@@ -178,6 +178,12 @@ def test_evaluate_a_run_against_baselines(trained_run, sharp_and_blurry, backend
         assert len(entry["epe_std"]) == len(entry["epe_median_abs"]) == len(entry["rmse"]) == 3
         assert 0 <= entry["inlier_rate"] <= 1 and 0 <= entry["failure_rate"] <= 1
     assert "pairs_per_s" in saved["network"] and result["backend"] == backend  # timed, whatever the speed
+    # Where the squared error comes from, by the generator's texture names.
+    budget = saved["network"]["error_budget"]
+    assert budget["worst_pairs"] == 1 and 0 < budget["worst_share"] <= 1
+    assert sum(v["pairs"] for v in budget["by_source"].values()) == 24
+    assert sum(v["share"] for v in budget["by_source"].values()) == pytest.approx(1.0)
+    assert all(w["source"].startswith(("procedural:", "skimage:")) for w in budget["worst"])
     # Beside the training curves: one HParams row, the network's numbers and a table of every method.
     assert list((trained_run / "tensorboard" / "eval_sharp").glob("events.out.tfevents.*"))
     predictions = np.load(out / "predictions.npz")

@@ -60,6 +60,10 @@ def test_both_readers_give_the_same_pairs(tmp_path):
     for i in range(3):
         np.testing.assert_array_equal(a.pair(i)[0], b.pair(i)[0])
         np.testing.assert_allclose(a.pair(i)[2], b.pair(i)[2], atol=1e-8)
+    # What each pair shows: the generator's texture names in the native set; the published folders do not say.
+    assert a.sources() == [str(t) for t in a.group["texture"][:]] and len(a.sources()) == 3
+    assert all(s.startswith(("procedural:", "skimage:")) for s in a.sources())
+    assert b.sources() is None
 
 
 def test_texture_sources_are_the_registry():

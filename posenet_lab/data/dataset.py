@@ -54,6 +54,12 @@ class PairDataset(Dataset):
         offset = index - chunk * self.chunk_size
         return tuple(column[offset] for column in self._chunk[1])
 
+    def sources(self) -> list[str] | None:
+        """What each pair shows (its texture source), or None where the format does not record it."""
+        if self._pairs is None:
+            self._pairs = open_pairs(self.root, self.format, skip_incomplete=self.skip_incomplete)
+        return self._pairs.sources()
+
     def __getitem__(self, index: int) -> dict:
         return pair_item(*self._read(int(index)), self.target, int(index))
 

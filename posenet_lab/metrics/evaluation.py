@@ -6,13 +6,17 @@ import numpy as np
 import torch
 
 from .epe import epe_world
+from .error_budget import error_budget
 from .inliers import inlier_mask
 
 
 def method_metrics(t_pred: np.ndarray, homo8_true: np.ndarray, failed: np.ndarray | None,
-                   timing: list[tuple[float, int]] | None, window: int) -> dict:
+                   timing: list[tuple[float, int]] | None, window: int, sources: list[str] | None = None,
+                   index: np.ndarray | None = None) -> dict:
     """``epe_std`` (on inliers), ``epe_median_abs`` and ``rmse`` (on all) as ``[x, y, z]``, ``inlier_rate``,
-    ``failure_rate``, ``pairs_per_s`` (the first timing, the warm-up, left out) and ``latency_ms``."""
+    ``failure_rate``, ``pairs_per_s`` (the first timing, the warm-up, left out), ``latency_ms`` and
+    ``error_budget`` (the worst pairs' and each texture source's share of the squared error,
+    :func:`~posenet_lab.metrics.error_budget.error_budget`; ``sources`` and ``index`` per row)."""
     epe = epe_world(torch.as_tensor(t_pred, dtype=torch.float64), torch.as_tensor(homo8_true)).numpy()
     truth_world = epe_world(torch.zeros(len(t_pred), 3, dtype=torch.float64), torch.as_tensor(homo8_true)).numpy()
     inliers = inlier_mask(epe, -truth_world, window)
@@ -26,6 +30,7 @@ def method_metrics(t_pred: np.ndarray, homo8_true: np.ndarray, failed: np.ndarra
         "failure_rate": float(failed.mean()) if failed is not None and len(failed) else 0.0,
         "pairs_per_s": None,
         "latency_ms": None,
+        "error_budget": error_budget(epe, sources, index),
     }
     if timing and len(timing) > 1:
         seconds = sum(t for t, _ in timing[1:])
