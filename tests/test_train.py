@@ -54,7 +54,11 @@ def test_train_test_export_round_trip(tmp_path, tiny_data):
     run = Path(result["run_dir"])
     assert (run / "checkpoints" / "last.ckpt").exists()
     metrics = json.loads((run / "metrics.json").read_text())
-    assert {"val/epe", "test/epe", "test/epe_std_x", "test/zero_epe"} <= set(metrics["metrics"])
+    assert {"val/epe", "test/epe", "test/epe_std_x", "test/zero_epe", "val/epe_worst_share",
+            "test/epe_without_worst"} <= set(metrics["metrics"])
+    # With few validation pairs the worst 1 % is one pair: a share of the squared error, and the rest's RMSE below.
+    assert 0 < metrics["metrics"]["test/epe_worst_share"] <= 1
+    assert metrics["metrics"]["test/epe_without_worst"] <= metrics["metrics"]["test/epe"]
     assert metrics["export"]["onnx"] <= 1e-4
     for name in ("model.onnx", "model.pt2", "model.torchscript.pt", "README.md", "io.json"):
         assert (run / "export" / name).exists(), name

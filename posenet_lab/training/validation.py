@@ -17,6 +17,7 @@ from torch import Tensor
 from posenet_lab.geometry import homo8_tilt, homo8_translation
 from posenet_lab.losses import TrainingBatch
 from posenet_lab.metrics import epe_summary, epe_world
+from posenet_lab.metrics.error_budget import error_budget
 from posenet_lab.models import CascadeOutput
 from posenet_lab.registry import Registry
 
@@ -71,7 +72,13 @@ class TranslationMetrics(OutputMetrics):
         self.add("photometric", torch.stack(errors, dim=1))
 
     def compute(self, stage: str, gather: Gather) -> dict[str, float]:
-        metrics = {f"{stage}/{k}": v for k, v in epe_summary(gather(self.rows["epe"])).items()}
+        epe = gather(self.rows["epe"])
+        metrics = {f"{stage}/{k}": v for k, v in epe_summary(epe).items()}
+        # val/epe is a mean of RMSEs, which a few pairs can make (posenet_lab/metrics/error_budget.py): beside it,
+        # the worst 1 % of pairs' share of the squared error and the same number without them.
+        budget = error_budget(epe.numpy())
+        metrics[f"{stage}/epe_worst_share"] = budget["worst_share"]
+        metrics[f"{stage}/epe_without_worst"] = budget["epe_without_worst"]
         metrics[f"{stage}/zero_epe"] = epe_summary(gather(self.rows["zero"]))["epe"]
         before, after = gather(self.rows["photometric"]).mean(dim=0).tolist()
         metrics[f"{stage}/photometric_derotated"] = before
