@@ -99,16 +99,19 @@ def tables(rows: list[dict]) -> str:
     comparisons = [(r, name, e) for r in rows for name, e in r["evaluations"].items()]
     if comparisons:
         out += ["", "## Evaluations: network against baselines", "", "| run | data | method | inlier rate (%) | "
-                "failure rate (%) | EPE std (1e-3) | median abs EPE (1e-3) | RMSE (1e-3) | pairs/s |",
-                "|---|---|---|---|---|---|---|---|---|"]
+                "failure rate (%) | EPE std (1e-3) | median abs EPE (1e-3) | RMSE (1e-3) | worst 1 % of pairs' share "
+                "of the squared error (%) | pairs/s |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
         for r, name, e in comparisons:
             i = rows.index(r)
             for method, m in e.items():
                 if isinstance(m, dict) and "epe_std" in m:
                     speed = f"{m['pairs_per_s']:.1f}" if m.get("pairs_per_s") else "–"
+                    worst = m.get("error_budget", {}).get("worst_share")  # evaluations before the budget lack it
+                    share = f"{100 * worst:.0f}" if worst is not None else "–"
                     out.append(f"| {i} | {name} | {method} | {100 * m['inlier_rate']:.1f} | "
                                f"{100 * m['failure_rate']:.1f} | {_triple(m['epe_std'])} | "
-                               f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {speed} |")
+                               f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {share} | {speed} |")
     out += uncertainty_table(comparisons)
     out += flight_tables(rows)
     out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`" for i, r in enumerate(rows)]

@@ -220,6 +220,11 @@ def test_report_collects_runs(trained_run, sharp_and_blurry, tmp_path):
     assert report_main([f"runs={trained_run}", f"out={tmp_path}"]) == 0
     markdown = (tmp_path / "report.md").read_text()
     assert "| table1_row8 | 4 |" in markdown and "1.276M" in markdown and "| orb |" in markdown
+    saved = json.loads((trained_run / "eval" / "sharp_report" / "metrics.json").read_text())
+    share = f"{100 * saved['network']['error_budget']['worst_share']:.0f}"
+    assert "worst 1 % of pairs' share" in markdown
+    assert any(line.startswith("| 0 | sharp_report | network |") and f"| {share} |" in line
+               for line in markdown.splitlines())
     page = (tmp_path / "report.html").read_text()
     assert "<table>" in page and "data:image/png;base64," in page
     with pytest.raises(SystemExit, match="neither a training run nor a sweep"):
