@@ -11,7 +11,10 @@
 # With the weight average validated every half epoch (below; a new session on 2026-12-20): 0.0161 at 26.9 min,
 # at 4.5 epochs (cpu_reference not run again that session: 0.36x its 75.3 min of the session before). The next run
 # (2026-12-21), after a change of float rounding in the warp's backward, had 0.0188 at 4.5 epochs and 0.0190 at 5:
-# between runs the late val EPE varies by more than the margin to 0.0177 (docs/measurements.md).
+# between runs the late val EPE varies by more than the margin to 0.0177 (docs/measurements.md). With that code,
+# seeds 1 and 2 (2026-12-22) had 0.0187 and 0.0191 at 5 epochs, 0.0186 and 0.0184 at 6: today the recipe does not
+# reach 0.0177. 1 % of the validation pairs (ambiguous periodic textures) holds about 80 % of val EPE's squared error
+# (the error budget of posenet_lab.evaluate; val/epe_without_worst in the logs).
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
