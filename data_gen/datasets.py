@@ -3,9 +3,9 @@
 A format is one reader class registered in :data:`DATA_FORMATS` under the name that ``data.format`` (training,
 evaluation) or ``format`` (``data_gen.inspect``) selects. A reader is built from the data set's root folder and
 offers ``len()``, ``pair(i) -> (img1, img2 (H, W) uint8, poses (4, 6))``, ``batch(start, stop)`` (the same,
-stacked), ``name(i)`` (a file-name-safe label of pair ``i``), ``sources()`` (what each pair shows, e.g. its texture's name, or
-None where the format does not record it) and ``chunk_size`` (consecutive pairs that are cheapest read together; 1
-when reading pairs one by one costs nothing more).
+stacked), ``name(i)`` (a file-name-safe label of pair ``i``), ``sources()`` (what each pair shows, e.g. its
+texture's name, or None where the format does not record it) and ``chunk_size`` (consecutive pairs that are
+cheapest read together; 1 when reading pairs one by one costs nothing more).
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ class NativePairs:
         return f"{index:07d}_{planar.safe_name(Path(str(self.group['texture'][index])).name)}"
 
     def sources(self) -> list[str]:
-        """Each pair's texture source, as the generator recorded it (e.g. ``procedural:grating``)."""
+        """Each pair's texture source, as the generator recorded it (e.g. ``procedural:gratings``)."""
         return [str(t) for t in self.group["texture"][:]]
 
 
