@@ -1,9 +1,10 @@
 """Where an RMSE comes from: the share of the squared error held by the worst pairs and by each texture source.
 
-An RMSE over a synthetic set can be a count of a few pairs. Over the 2,000 validation pairs of ``cpu_reference`` the
-network's worst 20 pairs (1 %, periodic textures moved further than their period) hold about 80 % of the squared
-error, so ``val/epe`` moves between two training runs by what those pairs happen to get. The budget says so for
-each evaluation (``metrics.json``, entry ``error_budget`` of each method).
+An RMSE can be made by a few pairs. On the 2,000 validation pairs of ``cpu_reference`` the worst 20 (1 %: periodic
+textures moved by about half their period or more, whose motion is ambiguous) hold 77-90 % of every network's squared
+error, so ``val/epe`` differs between training runs by how those pairs fall. The budget says so for each evaluation
+(``metrics.json``, entry ``error_budget`` of each method) and, as ``val/epe_worst_share`` and
+``val/epe_without_worst``, for each validation in training.
 """
 
 from __future__ import annotations
