@@ -7,6 +7,7 @@ import signal
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from posenet_lab.configs import is_whole
 from posenet_lab.geometry import Intrinsics
 
 from .store import config_digest
@@ -146,7 +147,7 @@ def kill_after_chunks(cfg: DictConfig) -> int | None:
     value = cfg.get("kill_after_chunks")
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+    if not is_whole(value):
         raise ConfigError(
             f"kill_after_chunks must be null (never kill) or a positive integer (chunks written before the run "
             f"SIGKILLs itself, to test resumption), got {value!r}"

@@ -26,3 +26,8 @@ def compose(config_name: str, overrides: list[str] | None = None, return_hydra_c
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         return hydra_compose(config_name=config_name, overrides=list(overrides or []),
                              return_hydra_config=return_hydra_config)
+
+
+def is_whole(value: object, minimum: int = 1) -> bool:
+    """Whether a setting is a whole number (an int, not a bool, which Python counts as one) of at least ``minimum``."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= minimum

@@ -22,6 +22,7 @@ from torch.utils.data import DataLoader
 
 from posenet_lab.baselines import MATCHERS, FeatureBaseline
 from posenet_lab.cli import reports_errors
+from posenet_lab.configs import is_whole
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
 from posenet_lab.metrics.error_budget import describe
@@ -123,7 +124,7 @@ def evaluate(cfg: DictConfig) -> dict:
     names = [cfg.baselines] if isinstance(cfg.baselines, str) else list(cfg.baselines or [])
     for setting in ("data.limit", "window"):
         value = OmegaConf.select(cfg, setting)
-        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+        if value is not None and not is_whole(value):
             raise EvaluationError(f"{setting}={value!r} must be a whole number >= 1"
                                   + (" (or null for every pair)" if setting == "data.limit" else ""))
     for n in names:  # every baseline is checked before any work (the registry's message lists those available)

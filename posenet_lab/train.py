@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.cli import reports_errors
-from posenet_lab.configs import compose
+from posenet_lab.configs import compose, is_whole
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.runs import (
     CONFIG_FILE,
@@ -91,7 +91,7 @@ def build_module(cfg: DictConfig, net, figure_dir: Path, compiled: CompileSettin
         settings = OmegaConf.to_container(cfg.optimizer, resolve=True)
         warmup = {key: settings.pop(key, 0) for key in ("warmup_steps", "warmup_pairs")}
         for key, value in warmup.items():
-            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            if not is_whole(value, minimum=0):
                 raise ConfigError(f"optimizer.{key}={value!r} must be a whole number >= 0")
         lr_scaling = (settings.pop("lr_scaling", "none"), settings.pop("reference_batch_size", 16))
         optimizer = instantiate(settings)

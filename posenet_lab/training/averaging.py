@@ -22,12 +22,9 @@ from lightning.pytorch.callbacks import EMAWeightAveraging as LightningEMA
 from lightning.pytorch.trainer.states import TrainerFn
 from torch.optim.swa_utils import get_ema_avg_fn
 
+from posenet_lab.configs import is_whole
+
 log = logging.getLogger(__name__)
-
-
-def _whole_and_positive(value: Any) -> bool:
-    """A whole number of at least 1 (not a bool, which Python counts as an int)."""
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 class EMAWeightAveraging(LightningEMA):
@@ -44,9 +41,9 @@ class EMAWeightAveraging(LightningEMA):
             raise ValueError(f"callbacks.ema.decay={decay!r} must be a number in [0, 1): the weight of the average so "
                              "far in each update (0.999 averages about the last 1,000 steps)")
         every = kwargs.get("update_every_n_steps", 1)
-        if not _whole_and_positive(every):
+        if not is_whole(every):
             raise ValueError(f"callbacks.ema.update_every_n_steps={every!r} must be a whole number of at least 1")
-        if reference_batch_size is not None and not _whole_and_positive(reference_batch_size):
+        if reference_batch_size is not None and not is_whole(reference_batch_size):
             raise ValueError(f"callbacks.ema.reference_batch_size={reference_batch_size!r} must be null or a whole "
                              "number of pairs of at least 1 (the global batch callbacks.ema.decay is given for)")
         super().__init__(decay=float(decay), **kwargs)
