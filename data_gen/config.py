@@ -7,7 +7,7 @@ import signal
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from posenet_lab.configs import is_whole
+from posenet_lab.configs import ConfigError, is_whole
 from posenet_lab.geometry import Intrinsics
 
 from .store import config_digest
@@ -17,10 +17,6 @@ SPLIT_STREAM = {name: k for k, name in enumerate(SPLITS)}
 # Settings of a run that do not change the bytes it writes (left out of the data set's identity, so that a run
 # started again with other values of these resumes the same data set).
 RUN_SETTINGS = ("workers", "out", "overwrite", "progress", "device", "kill_after_chunks")
-
-
-class ConfigError(ValueError):
-    """An invalid generation config; the message names the offending setting."""
 
 
 def _range(cfg: DictConfig, key: str, name: str, low_min: float | None = None) -> tuple[float, float]:

@@ -11,6 +11,14 @@ from omegaconf import DictConfig
 
 import posenet_lab.precision  # noqa: F401  (registers ${bf16_where_native:}, which configs name)
 
+class ConfigError(ValueError):
+    """A config that cannot work, raised before any work starts; the message names the offending setting.
+
+    The one class for training (``posenet_lab.train``) and data generation (``data_gen.config``), which re-export it,
+    so that a caller catches both with one ``except``.
+    """
+
+
 # The config tree at the repository's top level (the packages are installed editable, as the README says).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 

@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.cli import reports_errors
-from posenet_lab.configs import compose, is_whole
+from posenet_lab.configs import ConfigError, compose, is_whole
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.runs import (
     CONFIG_FILE,
@@ -36,10 +36,6 @@ from posenet_lab.training.compiled import CompileSettings
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
 log = logging.getLogger(__name__)
-
-
-class ConfigError(ValueError):
-    """A training config that cannot work (raised before any data is generated or any step is run)."""
 
 
 def _instantiate_group(group: DictConfig | None) -> list:

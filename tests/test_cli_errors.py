@@ -43,3 +43,14 @@ def test_hydra_full_error_shows_the_traceback(tmp_path):
     result = run_app("data_gen.fly", f"out={tmp_path}/flight", "imu.rate_hz=-5", f"hydra.run.dir={tmp_path / 'hydra'}",
                      full_error=True)
     assert result.returncode == 1 and "Traceback" in result.stderr and "imu.rate_hz" in result.stderr
+
+
+def test_one_except_catches_training_and_generation_config_errors():
+    """A caller that catches ``posenet_lab.train.ConfigError`` also catches a bad data-generation setting."""
+    from omegaconf import OmegaConf
+
+    from data_gen.config import kill_after_chunks
+    from posenet_lab.train import ConfigError
+
+    with pytest.raises(ConfigError, match="kill_after_chunks"):
+        kill_after_chunks(OmegaConf.create({"kill_after_chunks": 0}))
