@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from posenet_lab.metrics.epe import epe_summary
-from posenet_lab.metrics.error_budget import describe, error_budget, mean_axis_rmse
+from posenet_lab.metrics.epe import epe_summary, mean_axis_rmse
+from posenet_lab.metrics.error_budget import describe, error_budget
 
 
 def errors_with_one_outlier(n: int = 200, outlier: int = 17):
@@ -18,8 +18,11 @@ def errors_with_one_outlier(n: int = 200, outlier: int = 17):
 
 
 def test_the_mean_axis_rmse_is_val_epe():
-    epe = errors_with_one_outlier()
-    assert mean_axis_rmse(epe) == pytest.approx(epe_summary(torch.tensor(epe))["epe"], rel=1e-12)
+    epe = np.array([[3.0, 0.0, 1.0], [-4.0, 0.0, -1.0]])  # per-axis RMSEs sqrt(12.5), 0, 1
+    expected = (np.sqrt(12.5) + 0.0 + 1.0) / 3
+    assert mean_axis_rmse(epe) == pytest.approx(expected, rel=1e-12)
+    assert epe_summary(torch.tensor(epe))["epe"] == pytest.approx(expected, rel=1e-12)
+    assert mean_axis_rmse(np.zeros((0, 3))) == 0.0
 
 
 def test_one_large_error_is_named_with_its_share_and_the_rest_without_it():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -28,6 +29,12 @@ def epe_world(t_pred_cam2: Tensor, homo8_true: Tensor) -> Tensor:
     return (heading_free_world_R_cam2(homo8_true) @ error_cam2.unsqueeze(-1)).squeeze(-1)
 
 
+def mean_axis_rmse(epe: Tensor | np.ndarray) -> float:
+    """``val/epe``'s number: the mean over x, y, z of the per-axis RMSE of ``(N, 3)`` EPE vectors (0 for none)."""
+    epe = torch.as_tensor(epe).double()
+    return float(epe.square().mean(dim=0).sqrt().mean()) if len(epe) else 0.0
+
+
 def epe_summary(epe: Tensor, prefix: str = "") -> dict[str, float]:
     """Per-axis standard deviation, median of absolute values and RMSE of ``(N, 3)`` EPE vectors, the mean norm,
     and ``epe``: the mean of the per-axis RMSEs (the number the best checkpoint is chosen by)."""
@@ -39,5 +46,5 @@ def epe_summary(epe: Tensor, prefix: str = "") -> dict[str, float]:
         out[f"{prefix}epe_median_abs_{axis}"] = float(column.abs().median())
         out[f"{prefix}epe_rmse_{axis}"] = float(column.square().mean().sqrt())
     out[f"{prefix}epe_norm"] = float(epe.norm(dim=-1).mean())
-    out[f"{prefix}epe"] = sum(out[f"{prefix}epe_rmse_{a}"] for a in AXES) / 3
+    out[f"{prefix}epe"] = mean_axis_rmse(epe)
     return out

@@ -14,10 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-
-def mean_axis_rmse(epe: np.ndarray) -> float:
-    """``val/epe``'s number: the mean over x, y, z of the per-axis RMSE of ``(N, 3)`` EPE vectors."""
-    return float(np.sqrt(np.mean(np.square(epe), axis=0)).mean()) if len(epe) else 0.0
+from posenet_lab.metrics.epe import mean_axis_rmse
 
 
 def error_budget(epe: np.ndarray, sources: Sequence[str] | None = None, index: np.ndarray | None = None,
