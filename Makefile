@@ -6,7 +6,7 @@ TORCH_SPEC ?= torch
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-all benchmark gpu-check clean
+.PHONY: install demo lint test test-all benchmark gpu-check clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,8 +24,14 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m posenet_lab.train experiment=quickstart
 
-# One pytest worker per core (pytest-xdist); each worker's torch gets its share of the cores (tests/conftest.py).
-test: $(STAMP)
+# pycodestyle and pyflakes through ruff (the settings in pyproject.toml): lines of at most 120 characters, no unused
+# imports or names.
+lint: $(STAMP)
+	$(BIN)/python -m ruff check .
+
+# The lint, then one pytest worker per core (pytest-xdist); each worker's torch gets its share of the cores
+# (tests/conftest.py).
+test: lint
 	$(BIN)/python -m pytest -q -n auto
 
 test-all: $(STAMP)

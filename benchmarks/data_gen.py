@@ -105,7 +105,8 @@ def timed_records(overrides: list[str], count: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=1000, help="pairs of the end-to-end run (fresh workers, one data set)")
+    parser.add_argument("--pairs", type=int, default=1000,
+                        help="pairs of the end-to-end run (fresh workers, one data set)")
     parser.add_argument("--rounds", type=int, default=8, help="alternating generator and bare rounds for the ratio")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--out", default="outputs/benchmarks/data_gen.json")
@@ -143,7 +144,8 @@ def main() -> None:
     results["rejected_horizon"] = summary["rejected_horizon"]
 
     adaptive, adaptive_rate = timed_records(["data_gen.blur.adaptive=true"], 40)
-    psnrs = [psnr(f.img1, a.img1) for f, a in zip(full, adaptive)] + [psnr(f.img2, a.img2) for f, a in zip(full, adaptive)]
+    psnrs = ([psnr(f.img1, a.img1) for f, a in zip(full, adaptive)]
+             + [psnr(f.img2, a.img2) for f, a in zip(full, adaptive)])
     results["adaptive"] = {
         "full_pairs_per_s_1_worker": round(full_rate, 2),
         "adaptive_pairs_per_s_1_worker": round(adaptive_rate, 2),
@@ -153,29 +155,32 @@ def main() -> None:
         "psnr_db_mean": round(float(np.mean(psnrs)), 2),
     }
     _, torch_rate = timed_records(["renderer=torch"], 10)
-    results["torch_renderer"] = {"cpu_pairs_per_s_1_worker": round(torch_rate, 2), "cv2_pairs_per_s_1_worker": round(full_rate, 2)}
+    results["torch_renderer"] = {"cpu_pairs_per_s_1_worker": round(torch_rate, 2),
+                                 "cv2_pairs_per_s_1_worker": round(full_rate, 2)}
     if torch.cuda.is_available():
         _, cuda_rate = timed_records(["renderer=torch", "device=cuda"], 40)
         results["torch_renderer"]["cuda_pairs_per_s_1_worker"] = round(cuda_rate, 2)
         results["torch_renderer"]["cuda_device"] = torch.cuda.get_device_name()
 
     print(f"data_gen benchmark ({args.workers} workers, {os.cpu_count()} cores)")
-    print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s (median of {args.rounds} rounds of one "
-          f"chunk per worker, written)")
-    print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s (median of {args.rounds + 1} rounds between "
-          f"them; {texture_hw[1]}x{texture_hw[0]} texture)")
+    print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s (median of {args.rounds} rounds "
+          f"of one chunk per worker, written)")
+    print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s "
+          f"(median of {args.rounds + 1} rounds between them; {texture_hw[1]}x{texture_hw[0]} texture)")
     print(f"  ratio, each round against the bare ones around it: {ratio:8.2f} median (rounds "
           f"{min(ratios):.2f}-{max(ratios):.2f}; target >= 0.8)")
     print(f"  end to end, {args.pairs} pairs, fresh workers      : {summary['pairs_per_s']:8.2f} pairs/s "
           f"({summary['steady_pairs_per_s']} after the first chunk)")
-    print(f"  paper-scale train split (82,172 pairs)          : {results['paper_train_split_minutes']:8.1f} min (target < 30)")
+    print(f"  paper-scale train split (82,172 pairs)          : {results['paper_train_split_minutes']:8.1f} min "
+          "(target < 30)")
     print(f"  peak memory per worker                          : {peak_worker_mb:8.1f} MB (target < 1024)")
     a = results["adaptive"]
     print(f"  adaptive blur, 1 worker                         : {a['adaptive_pairs_per_s_1_worker']:8.2f} pairs/s vs "
           f"{a['full_pairs_per_s_1_worker']:.2f} full ({a['speedup']}x, {a['mean_renders_per_image']} renders/image), "
           f"PSNR min {a['psnr_db_min']} dB mean {a['psnr_db_mean']} dB (target >= 40)")
     t = results["torch_renderer"]
-    line = f"  torch renderer, 1 worker, CPU                   : {t['cpu_pairs_per_s_1_worker']:8.2f} pairs/s vs cv2 {t['cv2_pairs_per_s_1_worker']:.2f}"
+    line = (f"  torch renderer, 1 worker, CPU                   : {t['cpu_pairs_per_s_1_worker']:8.2f} pairs/s "
+            f"vs cv2 {t['cv2_pairs_per_s_1_worker']:.2f}")
     if "cuda_pairs_per_s_1_worker" in t:
         line += f"; CUDA ({t['cuda_device']}) {t['cuda_pairs_per_s_1_worker']:.2f} pairs/s"
     print(line)

@@ -36,7 +36,8 @@ from posenet_lab.configs import CONF_DIR, compose
 from posenet_lab.models.export import example_inputs, export_onnx, export_program
 from posenet_lab.training.compiled import CompileSettings
 
-ROWS = {"table1_row6": "Table I row 6", "table2_row4": "Table II row 4 / Table III row 4", "table2_row6": "Table II row 6"}
+ROWS = {"table1_row6": "Table I row 6", "table2_row4": "Table II row 4 / Table III row 4",
+        "table2_row6": "Table II row 6"}
 PAPER_SAMPLES = 25 * 82172 * 2  # epochs x training pairs x directions
 MODES = ("fp32", "bf16", "compiled")
 

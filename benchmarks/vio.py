@@ -1,4 +1,5 @@
-"""Real time of the VIO: ``python -m benchmarks.vio --run RUN_DIR --sequence DIR [--frames 300] [--backend torchscript]``.
+"""Real time of the VIO:
+``python -m benchmarks.vio --run RUN_DIR --sequence DIR [--frames 300] [--backend torchscript]``.
 
 Time per frame of the whole estimator, the network from its exported form (TorchScript as the paper ran LibTorch, or
 ONNX Runtime) plus every filter step between two frames (IMU propagation and accelerometer updates at 200 Hz, range

@@ -68,7 +68,8 @@ def validate_preset(preset: DictConfig) -> None:
     # Even the least tilted camera of the envelope must see the plane within the allowed ray angle.
     least_tilt = [0.0 if low <= 0 <= high else min(abs(low), abs(high)) for low, high in (
         _range(preset, f"attitude_deg.{axis}", f"{p}.attitude_deg.{axis}") for axis in ("roll", "pitch"))]
-    half_diag = np.degrees(np.arctan(np.hypot(intrinsics.width / 2 / intrinsics.fx, intrinsics.height / 2 / intrinsics.fy)))
+    half_diag = np.degrees(np.arctan(np.hypot(intrinsics.width / 2 / intrinsics.fx,
+                                              intrinsics.height / 2 / intrinsics.fy)))
     best = np.degrees(np.arccos(np.cos(np.radians(least_tilt[0])) * np.cos(np.radians(least_tilt[1])))) + half_diag
     limit = float(preset.placement.max_ray_angle_deg)
     if best >= limit:

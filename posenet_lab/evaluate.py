@@ -285,7 +285,8 @@ def log_to_tensorboard(run: Run, data_name: str, results: dict, methods: list[st
     settings = run_hparams(OmegaConf.to_container(run.config, resolve=False))
     settings.update({"eval.data": data_name, "eval.backend": str(results.get("backend", "-")),
                      "eval.prior": str(results["prior"]), "eval.attitude_noise_deg": results["attitude_noise_deg"]})
-    rows = ["| method | inlier rate | failure rate | EPE std (x, y, z) | median abs EPE (x, y, z) |", "|---|---|---|---|---|"]
+    rows = ["| method | inlier rate | failure rate | EPE std (x, y, z) | median abs EPE (x, y, z) |",
+            "|---|---|---|---|---|"]
     for method in methods:
         m = results[method]
         rows.append(f"| {method} | {m['inlier_rate']:.4f} | {m['failure_rate']:.4f} | "

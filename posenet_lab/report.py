@@ -36,7 +36,8 @@ def layers_text(model_cfg) -> str:
     prefix = ""
     if model_cfg.get("extractor"):
         e = model_cfg["extractor"]
-        prefix = f"[FPE: {len(e['kernels'])}/ {e['kernels'][0]},{e['kernels'][1]}/ {e['strides'][0]},{e['strides'][1]}] + "
+        prefix = (f"[FPE: {len(e['kernels'])}/ {e['kernels'][0]},{e['kernels'][1]}/ "
+                  f"{e['strides'][0]},{e['strides'][1]}] + ")
     return prefix + "; ".join(parts)
 
 
@@ -85,7 +86,8 @@ def tables(rows: list[dict]) -> str:
         inl, std, med = _network_stats(r)
         out.append(f"| {i} | {r['model']} | {r['blocks']} | {r['layers']} | {format_millions(r['params'])} | "
                    f"{r['receptive_fields']} | {r['loss']} ({r['weights']}) | {inl} | {std} | {med} |")
-    out += ["", "## Table II shape: pyramids", "", "| run | network | layers/ kernel/ stride | params | receptive field | "
+    out += ["", "## Table II shape: pyramids", "",
+            "| run | network | layers/ kernel/ stride | params | receptive field | "
             "EPE std (1e-3) |", "|---|---|---|---|---|---|"]
     for i, r in enumerate(rows):
         out.append(f"| {i} | {r['model']} | {r['layers']} | {format_millions(r['params'])} | {r['receptive_fields']} | "

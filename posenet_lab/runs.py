@@ -256,7 +256,8 @@ def load_network(run_dir: str | Path, which: str = "best") -> tuple[nn.Module, P
     except RuntimeError as error:
         if isinstance(error, RunError):
             raise
-        raise RunError(f"checkpoint {str(path)!r} does not fit the run's model {cfg.model.get('name')}: {error}") from None
+        raise RunError(f"checkpoint {str(path)!r} does not fit the run's model "
+                       f"{cfg.model.get('name')}: {error}") from None
     return net.eval(), path
 
 

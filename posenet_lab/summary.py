@@ -41,7 +41,8 @@ def markdown_table(rows: list[dict]) -> str:
         paper = row["paper"] or {}
         match = row.get("matches_paper")
         lines.append(
-            "| {model} | {params} | {paper_params} | {rf} | {paper_rf} | {convs} | {paper_convs} | {macs:.0f} | {ok} |".format(
+            ("| {model} | {params} | {paper_params} | {rf} | {paper_rf} | {convs} | {paper_convs} | "
+             "{macs:.0f} | {ok} |").format(
                 model=row["model"],
                 params=row["params_millions"],
                 paper_params=paper.get("params") or "–",

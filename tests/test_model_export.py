@@ -32,7 +32,8 @@ from .helpers import NO_CXX
 # Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
 EXPORTED = [name for name in model_names() if name not in ALIASES]
 # One config per code path the exports go through runs by default (dense, residual and separable blocks, plain
-# ones in image and feature pyramids, the tilt network; shared weights export the same graph); the other rows, about 10 s each, are `slow`
+# ones in image and feature pyramids, the tilt network; shared weights export the same graph); the other rows,
+# about 10 s each, are `slow`
 # (`make test-all`).
 EVERY_PATH = {"table1_row2", "table1_row3", "icstn3_separable", "table2_row4", "table2_row6", "table4_row1"}
 
@@ -67,7 +68,8 @@ def test_onnx_inputs_and_outputs_are_named(tmp_path, caplog):
     caplog.set_level(logging.INFO)  # as under Hydra's logging
     model = instantiate(compose("train", ["model=table1_row1"]).model).eval()  # one block: the quickest export
     traced = onnx_session(export_onnx(model, tmp_path / "m.onnx"))
-    translated = onnx_session(export_onnx(model, tmp_path / "p.onnx", program=export_program(model, tmp_path / "m.pt2")))
+    translated = onnx_session(export_onnx(model, tmp_path / "p.onnx",
+                                          program=export_program(model, tmp_path / "m.pt2")))
     inputs = example_inputs(model, batch=5)
     for session in (traced, translated):  # traced from the model, or translated from its torch.export program
         assert [i.name for i in session.get_inputs()] == ["img1", "img2", "pose"]

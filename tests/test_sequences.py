@@ -248,7 +248,8 @@ def test_euroc_conversions(euroc):
     assert sequence.format == "euroc" and sequence.imu_frame == "sensor"
     assert (sequence.camera.width, sequence.camera.height, sequence.camera.distortion) == (752, 480, "radtan")
     assert len(sequence.camera.coefficients) == 4
-    np.testing.assert_allclose(sequence.frames.t[1] - sequence.frames.t[0], 0.05, atol=1e-6)  # ns -> s (float64 at 1.4e9 s: 0.24 µs steps)
+    np.testing.assert_allclose(sequence.frames.t[1] - sequence.frames.t[0], 0.05,
+                               atol=1e-6)  # ns -> s (float64 at 1.4e9 s: 0.24 µs steps)
     body_T_cam = np.array(EUROC_T_BS_CAM0).reshape(4, 4)
     np.testing.assert_allclose(sequence.cam_T_imu, np.linalg.inv(body_T_cam), atol=1e-12)  # body = IMU
     np.testing.assert_allclose(sequence.imu.gyro[0], [0.1, 0.2, 0.3])  # the sensor's own axes
@@ -312,7 +313,8 @@ def test_timestamps_out_of_order_name_the_line(uzh, euroc):
     lines = gt.read_text().splitlines()
     lines[3], lines[4] = lines[4], lines[3]
     gt.write_text("\n".join(lines) + "\n")
-    with pytest.raises(SequenceError, match=r"state_groundtruth_estimate0/data.csv:5: ground-truth timestamp .* \(.* at line 4\)"):
+    with pytest.raises(SequenceError,
+                       match=r"state_groundtruth_estimate0/data.csv:5: ground-truth timestamp .* \(.* at line 4\)"):
         open_sequence(euroc).ground_truth
 
 
@@ -320,7 +322,8 @@ def test_an_imu_gap_longer_than_the_setting_is_refused(uzh):
     lines = (uzh / "imu.txt").read_text().splitlines()
     del lines[20:60]  # 80 ms missing at 500 Hz
     (uzh / "imu.txt").write_text("\n".join(lines) + "\n")
-    with pytest.raises(SequenceError, match=r"imu.txt:21: a gap of 0.08.. s .* longer than sequence.max_imu_gap_s=0.05"):
+    with pytest.raises(SequenceError,
+                       match=r"imu.txt:21: a gap of 0.08.. s .* longer than sequence.max_imu_gap_s=0.05"):
         open_sequence(uzh).imu
     assert len(open_sequence(uzh, max_imu_gap_s=0.1).imu) == 110
 

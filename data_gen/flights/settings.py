@@ -141,7 +141,8 @@ def check_feasible(states: States, cfg: DictConfig, trajectory: Trajectory) -> N
     tilt = float(states.tilt_deg.max())
     if tilt > float(cfg.limits.max_tilt_deg):
         i = int(np.argmax(states.tilt_deg))
-        raise ConfigError(f"flight.terms: the required thrust tilts the body {tilt:.1f} deg at t = {states.t[i]:.3f} s, "
+        raise ConfigError(f"flight.terms: the required thrust tilts the body {tilt:.1f} deg "
+                          f"at t = {states.t[i]:.3f} s, "
                           f"beyond limits.max_tilt_deg={cfg.limits.max_tilt_deg} (accelerations too large)")
     if trajectory.yaw_mode == "velocity":
         speed = np.hypot(states.velocity[:, 0], states.velocity[:, 1])

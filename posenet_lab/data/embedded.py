@@ -67,7 +67,8 @@ def pending_generation(preset: str, out: str | Path, split: str, seed: int = 0, 
 
 def generate_pending(cfg: DictConfig) -> None:
     """Generate a split :func:`pending_generation` returned."""
-    log.info("generating data_gen=%s split=%s into %s (cached for later runs)", cfg.data_gen.get("name"), cfg.split, cfg.out)
+    log.info("generating data_gen=%s split=%s into %s (cached for later runs)", cfg.data_gen.get("name"), cfg.split,
+             cfg.out)
     generate(cfg)
 
 

@@ -50,8 +50,8 @@ class OnlinePairs(Dataset):
             raise ValueError(f"data.online.renderer={renderer!r} is unknown; expected one of {RENDERERS}")
         if pairs_per_epoch is not None and int(pairs_per_epoch) < 1:
             raise ValueError(f"data.online.pairs_per_epoch must be at least 1, got {pairs_per_epoch}")
-        self.cfg = compose("generate", [f"data_gen={preset}", "split=train", f"seed={int(seed)}", f"renderer={renderer}",
-                                        f"device={device}", "workers=1", *(overrides or [])])
+        self.cfg = compose("generate", [f"data_gen={preset}", "split=train", f"seed={int(seed)}",
+                                        f"renderer={renderer}", f"device={device}", "workers=1", *(overrides or [])])
         preset_size = validate(self.cfg)  # a bad preset or override fails here, before any work
         self.pairs_per_epoch = int(pairs_per_epoch) if pairs_per_epoch is not None else preset_size
         self.target = target

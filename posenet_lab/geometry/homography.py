@@ -121,7 +121,8 @@ def propagate_translation(t_b: Tensor, c_R_b: Tensor, n_b: Tensor, dt_ratio: Ten
     """The prior pose of the next pair along a flight, at constant world velocity.
 
     The previous pair (camera ``a`` -> ``b``) gave ``t_b`` (in ``b``'s frame, scaled by ``a``'s distance ``d_a``); the
-    next pair is ``b`` -> ``c`` with relative rotation ``c_R_b``. Then ``t_c = c_R_b t_b (Δt_bc / Δt_ab) / (1 + n_bᵀ t_b)``:
+    next pair is ``b`` -> ``c`` with relative rotation ``c_R_b``.
+    Then ``t_c = c_R_b t_b (Δt_bc / Δt_ab) / (1 + n_bᵀ t_b)``:
     rotated into ``c``'s frame, rescaled to the new time step (``dt_ratio``) and to ``b``'s distance
     (``d_b / d_a = 1 + n_bᵀ t_b``, as in :func:`invert_rtn`). Shapes ``(..., 3)``, ``(..., 3, 3)``, ``(..., 3)``.
     """

@@ -1,4 +1,5 @@
-"""Is a predicted uncertainty honest? Scores of ``sigma (N, 3)`` against the translation errors (``posenet_lab.evaluate``).
+"""Is a predicted uncertainty honest? Scores of ``sigma (N, 3)`` against the translation errors
+(``posenet_lab.evaluate``).
 
 Errors are taken in the frame ``sigma`` is predicted in, camera 2's (the axes of ``t``). For a calibrated Gaussian,
 68.3 % / 95.4 % of the errors lie within 1 / 2 sigma per axis; the calibration curve generalises it to every

@@ -20,8 +20,8 @@ from .receptive_field import receptive_field
 class TiltNet(nn.Module):
     """``img1, img2 (B, 1, H, W), pose (B, 8) -> tilt (B, 2)``: camera 1's roll and pitch in radians.
 
-    Only the relative rotation (``homo8_rotation(pose)``) is used (to derotate image 2); the tilt and translation entries
-    of ``pose`` are ignored, since the tilt is what the network predicts.
+    Only the relative rotation (``homo8_rotation(pose)``) is used (to derotate image 2); the tilt and translation
+    entries of ``pose`` are ignored, since the tilt is what the network predicts.
 
     Args:
         block: one block config (see :mod:`posenet_lab.models.block`), usually a deep ``dense`` or ``residual``.

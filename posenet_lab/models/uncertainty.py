@@ -1,7 +1,8 @@
 """Predicted uncertainty (``model.uncertainty=none|gaussian|laplace``): a per-axis scale of the final translation.
 
 A head on the last block's feature map (the same features its translation head reads, with their gradient stopped,
-so that the head cannot change what ``t`` learns) predicts a log-scale per axis of ``t``; it is kept in ``[LOG_SCALE_MIN, LOG_SCALE_MAX]`` by a soft floor and a hard ceiling, so that the
+so that the head cannot change what ``t`` learns) predicts a log-scale per axis of ``t``; it is kept in
+``[LOG_SCALE_MIN, LOG_SCALE_MAX]`` by a soft floor and a hard ceiling, so that the
 likelihood never divides by zero nor overflows. The network then has a second output ``sigma (B, 3)``: the
 *standard deviation* of each axis of ``t`` under the chosen distribution (Gaussian: the scale; Laplace: ``√2`` times
 it), which is what a filter uses as the measurement variance (``sigma²``). ``CascadeOutput.log_scale`` keeps the raw
@@ -39,7 +40,8 @@ class ScaleHead(nn.Module):
 
     distribution = "gaussian"
     std_per_scale = 1.0  # the standard deviation of a unit-scale variable of the distribution
-    coverage_1std = math.erf(1 / math.sqrt(2.0))  # 0.683: the share of a zero-mean variable of the distribution within one standard deviation
+    coverage_1std = math.erf(1 / math.sqrt(2.0))  # 0.683: the share of a zero-mean variable of the distribution
+                                                  # within one standard deviation
     optional_state = ("calibration_knots", "calibration_values")  # checkpoints without them load as the identity
 
     def __init__(self, in_channels: int, in_hw: tuple[int, int]) -> None:

@@ -80,7 +80,8 @@ def sweep_plots(root: Path, arrays: dict, methods: dict, out: Path, window: int)
             ax.hist(e, bins=80, density=True, alpha=0.6)
             mu, sigma = e.mean(), e.std()
             grid = np.linspace(e.min(), e.max(), 200)
-            ax.plot(grid, np.exp(-0.5 * ((grid - mu) / max(sigma, 1e-12)) ** 2) / (max(sigma, 1e-12) * np.sqrt(2 * np.pi)))
+            ax.plot(grid, np.exp(-0.5 * ((grid - mu) / max(sigma, 1e-12)) ** 2)
+                    / (max(sigma, 1e-12) * np.sqrt(2 * np.pi)))
             ax.set_title(f"EPE {name} on inliers ({inliers.mean():.0%}): normal fit μ={mu:.1e}, σ={sigma:.1e}",
                          fontsize=8)
             ax = axes[1, k]

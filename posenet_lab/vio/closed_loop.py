@@ -1,5 +1,6 @@
-"""Fly a simulated quadrotor on the VIO: ``python -m posenet_lab.vio.closed_loop run=RUN_DIR flight=hover|figure8|shuttle
-[duration_s=20] [state=vio|truth] [vio.*=...] [controller.*=...]`` (``conf/vio_closed_loop.yaml``).
+"""Fly a simulated quadrotor on the VIO: ``python -m posenet_lab.vio.closed_loop run=RUN_DIR
+flight=hover|figure8|shuttle [duration_s=20] [state=vio|truth] [vio.*=...] [controller.*=...]``
+(``conf/vio_closed_loop.yaml``).
 
 The quadrotor of the flight simulator (:mod:`data_gen.flights`: linear rotor drag ``vehicle.drag_per_s``, its IMU
 and range finder noise, the same floor and renderer) is integrated at the IMU rate. A PID position / velocity
@@ -131,7 +132,8 @@ def closed_loop(cfg: DictConfig) -> dict:
     context = Context(run_dir, cfg, out / "work", K=plan.camera.matrix())
     measure = MEASUREMENTS.get(str(cfg.measurement))(context)
     if context.image_hw != (plan.camera.height, plan.camera.width) or not np.allclose(context.K, plan.camera.matrix()):
-        raise VioError(f"the network takes {context.image_hw[1]}x{context.image_hw[0]} images with K={context.K.tolist()}"
+        raise VioError(f"the network takes {context.image_hw[1]}x{context.image_hw[0]} images "
+                       f"with K={context.K.tolist()}"
                        f", the simulated camera is {plan.camera.width}x{plan.camera.height} (euroc.*): set euroc.* to "
                        "the network's camera")
     textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
@@ -191,7 +193,8 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
     cam_R_body, body_p_cam = cam_T_body[:3, :3], -cam_T_body[:3, :3].T @ cam_T_body[:3, 3]
     # The VIO starts from the true initial state (the drone is switched on where it is), with its usual uncertainty.
     x0 = np.concatenate([body.R.T @ body.v, [-body.p[2]]])
-    ekf = DragVIO(model, settings.noise, x0, np.diag([settings.init_velocity_std**2] * 3 + [settings.init_height_std**2]),
+    ekf = DragVIO(model, settings.noise, x0,
+                  np.diag([settings.init_velocity_std**2] * 3 + [settings.init_height_std**2]),
                   settings.gate_probability)
     madgwick = Madgwick(gain=0.0005, frequency=float(cfg.imu.rate_hz))
     q = rotation_to_quaternion(NED_R_ZUP.T @ body.R)
@@ -210,11 +213,13 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
         t = ref.t[i]
         R_est = NED_R_ZUP @ quaternion_to_rotation(q)
         v_est_world = R_est @ ekf.x[:3, 0]
-        p_state, v_state = (body.p, body.v) if use_truth else (np.array([p_est[0], p_est[1], -ekf.x[3, 0]]), v_est_world)
+        p_state, v_state = ((body.p, body.v) if use_truth
+                            else (np.array([p_est[0], p_est[1], -ekf.x[3, 0]]), v_est_world))
         thrust, R_cmd = controller.command(dt, p_state, v_state, ref.position[i], ref.velocity[i], ref.acceleration[i],
                                            yaw_ref[i], drag)
         for key, value in (("t", t), ("p", body.p.copy()), ("R", body.R.copy()), ("p_est", p_state.copy()),
-                           ("R_est", R_est), ("p_ref", ref.position[i]), ("v", body.v.copy()), ("v_est", v_state.copy())):
+                           ("R_est", R_est), ("p_ref", ref.position[i]), ("v", body.v.copy()),
+                           ("v_est", v_state.copy())):
             history[key].append(value)
         error = float(np.linalg.norm(body.p - ref.position[i]))
         tilt = float(np.degrees(np.arccos(np.clip(body.R[2, 2], -1, 1))))

@@ -192,7 +192,8 @@ def initial_state(sequence: Sequence, world_R_imu: np.ndarray, t0: float,
     P0 = np.diag([settings.init_velocity_std**2] * 3 + [settings.init_height_std**2])
     if settings.init == "truth":
         if sequence.ground_truth is None:
-            raise VioError(f"vio.init=truth needs ground truth; sequence {sequence.name!r} has none (use vio.init=rest)")
+            raise VioError(f"vio.init=truth needs ground truth; sequence {sequence.name!r} has none "
+                           "(use vio.init=rest)")
         position, R, velocity = sequence.ground_truth.interpolate(np.array([t0]))
         height = sequence.floor_z - position[0, 2]
         return np.concatenate([R[0].T @ velocity[0], [height]]), P0

@@ -71,7 +71,8 @@ EXPORTED_FILES = {"torchscript": "model.torchscript.pt", "onnx": "model.onnx"}
 
 
 def exported_runner(net, checkpoint: Path, run: Path, backend: str, workdir: Path):
-    """``(img1, img2, pose) -> [t (1, 3), sigma (1, 3)?]`` numpy from the network's exported form, as a flight computer runs it
+    """``(img1, img2, pose) -> [t (1, 3), sigma (1, 3)?]`` numpy from the network's exported form, as a flight computer
+    runs it
     (LibTorch's TorchScript, or ONNX Runtime), not from the training code; and the file it runs. The run's own
     ``export/`` file is used when ``io.json`` says it was made from ``checkpoint``; otherwise the network is exported
     into ``workdir`` first."""

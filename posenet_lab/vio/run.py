@@ -64,7 +64,8 @@ def settings_from(cfg: DictConfig) -> VioSettings:
         raise VioError(f"vio.backend={node.backend!r} is unknown; expected one of {list(EXPORTED_FILES)}")
     unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
     if unknown:
-        raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; expected {list(NoiseSettings.__dataclass_fields__)}")
+        raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; "
+                       f"expected {list(NoiseSettings.__dataclass_fields__)}")
     noise = {k: (tuple(float(x) for x in v) if OmegaConf.is_list(v) else float(v)) for k, v in node.noise.items()}
     return VioSettings(float(node.drag_per_s), NoiseSettings(**noise),
                        float(node.gate_probability), str(node.init), float(node.init_velocity_std),
