@@ -25,8 +25,10 @@
 #     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
 #     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors.
 #     The same outliers make val/epe move by a few 1e-4 between late epochs (0.0175 then 0.0182 in the run above);
-#   - lr 1e-3 (cpu_reference: 5e-4) ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per
-#     step over the 6 epochs;
+#   - lr 5e-4 (cpu_reference's) ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per
+#     step over the 6 epochs. Until 2026-12-22 the recipe had 1e-3; on one cached root with seed 2 (2026-12-22),
+#     val EPE at 4 and 5 epochs was 0.0175 and 0.0164 at 5e-4, 0.0200 and 0.0191 at 1e-3, and 2e-3 was further
+#     behind at every validation (0.0307 against 0.0246 at 3 epochs); the tail and the rest both gain;
 #   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #     the test split is generated when the test stage begins, after training;
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
@@ -60,7 +62,7 @@ callbacks:
   stop_at_target:
     stopping_threshold: 0.0177  # cpu_reference's val EPE
 optimizer:
-  lr: 1.0e-3
+  lr: 5.0e-4
   warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32
 trainer:
   max_epochs: 6
