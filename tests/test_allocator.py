@@ -12,7 +12,10 @@ from posenet_lab.allocator import _glibc
 from .conftest import REPO
 
 # Allocate and free a training step's worth of large tensors (MB) a few times; print the minor page faults of the
-# last three rounds.
+# last six rounds. With the memory kept, the heap reaches its peak within a few rounds, though not always: on a
+# loaded machine it still grew after five rounds in 1 run of 20 (26,000 faults, against 98,000-181,000 for the default
+# over the same six rounds), which the test allows; measured over three rounds after three, such a growth was as
+# large as half the default's faults.
 STEPS = """
 import resource, sys, torch
 if sys.argv[1] == "keep":
@@ -21,10 +24,10 @@ if sys.argv[1] == "keep":
 def step():
     live = [torch.ones(mb << 18) for mb in (4, 18, 9, 27, 9, 18, 4, 64)]
     del live
-for _ in range(3):
+for _ in range(5):
     step()
 start = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-for _ in range(3):
+for _ in range(6):
     step()
 print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - start)
 """
@@ -38,7 +41,7 @@ def page_faults(mode: str) -> int:
 @pytest.mark.skipif(_glibc() is None, reason="glibc's malloc only")
 def test_kept_memory_is_reused_without_page_faults():
     default, kept = page_faults("default"), page_faults("keep")
-    assert default > 3 * 153 * 256 / 4  # the default maps much of the 153 MB of each round afresh
+    assert default > 6 * 153 * 256 / 4  # the default maps much of the 153 MB (in 4 kB pages) of each round afresh
     assert kept < default / 2
 
 
