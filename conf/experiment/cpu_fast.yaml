@@ -28,7 +28,8 @@
 #   - lr 5e-4 (cpu_reference's) ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per
 #     step over the 6 epochs. Until 2026-12-22 the recipe had 1e-3; on one cached root with seed 2 (2026-12-22),
 #     val EPE at 4 and 5 epochs was 0.0175 and 0.0164 at 5e-4, 0.0200 and 0.0191 at 1e-3, and 2e-3 was further
-#     behind at every validation (0.0307 against 0.0246 at 3 epochs); the tail and the rest both gain;
+#     behind at every validation (0.0307 against 0.0246 at 3 epochs); the tail and the rest both gain. Seed 0 from
+#     a fresh root (this file's command) did not: 0.0198, 0.0193, 0.0189 at 4, 4.5, 5 epochs, level with 1e-3;
 #   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #     the test split is generated when the test stage begins, after training;
 #   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
