@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 
 import posenet_lab.precision  # noqa: F401  (registers ${bf16_where_native:}, which configs name)
 
+
 class ConfigError(ValueError):
     """A config that cannot work, raised before any work starts; the message names the offending setting.
 
