@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from hydra import compose as hydra_compose
@@ -40,3 +41,9 @@ def compose(config_name: str, overrides: list[str] | None = None, return_hydra_c
 def is_whole(value: object, minimum: int = 1) -> bool:
     """Whether a setting is a whole number (an int, not a bool, which Python counts as one) of at least ``minimum``."""
     return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
+
+
+def is_number(value: object) -> bool:
+    """Whether a setting is a finite real number: an int or a float, not a bool (which Python counts as an int), not
+    nan or inf."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

@@ -148,7 +148,8 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
 @pytest.mark.parametrize("setting", ["callbacks.ema.decay=1.5", "callbacks.ema.decay=-0.1", "callbacks.ema.decay=1",
                                      "callbacks.ema.update_every_n_steps=0", "callbacks.ema.reference_batch_size=0",
                                      "callbacks.ema.reference_batch_size=2.5",
-                                     "callbacks.ema.update_every_n_steps=true"])
+                                     "callbacks.ema.update_every_n_steps=true", "callbacks.ema.decay=false",
+                                     "callbacks.ema.decay=nan"])
 def test_a_bad_average_setting_fails_before_any_work(tmp_path, tiny_data, setting):
     cfg = make_cfg(tmp_path, tiny_data, "callbacks=[no_progress,ema]", setting, *short())
     with pytest.raises(Exception, match=setting.split("=")[0]):

@@ -54,3 +54,17 @@ def test_one_except_catches_training_and_generation_config_errors():
 
     with pytest.raises(ConfigError, match="kill_after_chunks"):
         kill_after_chunks(OmegaConf.create({"kill_after_chunks": 0}))
+
+
+@pytest.mark.parametrize("value,number,whole", [
+    (3, True, True), (2.5, True, False), (0, True, False), (-1.0, True, False),
+    (True, False, False), (False, False, False), (float("nan"), False, False), (float("inf"), False, False),
+    ("3", False, False), (None, False, False),
+])
+def test_settings_that_are_numbers(value, number, whole):
+    """``is_number``: a finite int or float; ``is_whole``: an int of at least 1. A bool, which Python counts as an
+    int, is neither."""
+    from posenet_lab.configs import is_number, is_whole
+
+    assert is_number(value) is number
+    assert is_whole(value) is whole

@@ -6,7 +6,6 @@ simulation share exact times) and the trajectory, already checked for feasibilit
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +13,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
+from posenet_lab.configs import is_number
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.sequences.sequence import CameraModel, SequenceError
 
@@ -61,10 +61,8 @@ def _number(cfg, key: str, positive: bool = False, non_negative: bool = False, i
         value = OmegaConf.select(cfg, key, throw_on_missing=True)
     except MissingMandatoryValue:
         raise ConfigError(f"{key} must be set") from None
-    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key} must be a number, got {value!r}")
-    if not math.isfinite(float(value)):
-        raise ConfigError(f"{key} must be finite, got {value!r}")
+    if not is_number(value):
+        raise ConfigError(f"{key} must be a finite number, got {value!r}")
     if integer and int(value) != value:
         raise ConfigError(f"{key} must be an integer, got {value!r}")
     if positive and not value > 0:

@@ -22,7 +22,7 @@ from lightning.pytorch.callbacks import EMAWeightAveraging as LightningEMA
 from lightning.pytorch.trainer.states import TrainerFn
 from torch.optim.swa_utils import get_ema_avg_fn
 
-from posenet_lab.configs import is_whole
+from posenet_lab.configs import is_number, is_whole
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +37,7 @@ class EMAWeightAveraging(LightningEMA):
     """
 
     def __init__(self, decay: float = 0.999, reference_batch_size: int | None = None, **kwargs: Any) -> None:
-        if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0.0 <= decay < 1.0:
+        if not is_number(decay) or not 0.0 <= decay < 1.0:
             raise ValueError(f"callbacks.ema.decay={decay!r} must be a number in [0, 1): the weight of the average so "
                              "far in each update (0.999 averages about the last 1,000 steps)")
         every = kwargs.get("update_every_n_steps", 1)

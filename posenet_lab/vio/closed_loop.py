@@ -35,6 +35,7 @@ from data_gen.flights import camera as cam
 from data_gen.fly import all_render_poses, make_renderer, simulate
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
+from posenet_lab.configs import is_number
 from posenet_lab.runs import resolve_run
 from posenet_lab.flight.run import to_grey
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
@@ -120,7 +121,7 @@ def closed_loop(cfg: DictConfig) -> dict:
     if unknown:
         raise VioError(f"controller has unknown settings {sorted(unknown)}")
     for key, value in controller_cfg.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+        if not is_number(value) or value < 0:
             raise VioError(f"controller.{key}={value!r} must be a number >= 0")
     if not controller_cfg.get("attitude_time_constant_s", 1.0) > 0:
         raise VioError("controller.attitude_time_constant_s must be positive")

@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from posenet_lab.cli import reports_errors
+from posenet_lab.configs import is_number
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.registry import UnknownEntryError
@@ -47,7 +48,7 @@ def settings_from(cfg: DictConfig) -> VioSettings:
                 *(f"noise.{k}" for k in node.noise if k != "translation")):
         values[key] = OmegaConf.select(node, key)
     for key, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+        if not is_number(value) or value < 0:
             raise VioError(f"vio.{key}={value!r} must be a number >= 0")
     if not 0 < float(node.gate_probability) <= 1:
         raise VioError(f"vio.gate_probability={node.gate_probability} must lie in (0, 1]")
