@@ -39,6 +39,7 @@ from benchmarks.timing import interleaved_median_ms, median_ms
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.configs import compose
 from posenet_lab.geometry import with_translation
+from posenet_lab.machine import machine_line
 from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.precision import native_bf16
@@ -275,7 +276,7 @@ def main() -> None:
 
         published = paper_code.load(args.published)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, devices {devices}; times in ms (median); "
+    print(f"{machine_line()}; {torch.get_num_threads()} threads, devices {devices}; times in ms (median); "
           f"malloc keeps freed memory: {kept}")
     rows = []
     for name in args.models.split(","):

@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import ConfigError, compose, is_whole
+from posenet_lab.machine import describe_machine, machine_line, write_machine
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.runs import (
     CONFIG_FILE,
@@ -179,7 +180,8 @@ def train(cfg: DictConfig) -> dict:
     """Fit, test, export; returns the final metrics (also written to ``RUN_DIR/metrics.json``).
 
     ``RUN_DIR/config.yaml`` (the resolved config, from which evaluate, export and report rebuild the network) is
-    written once the config has been checked, before any data is generated.
+    written once the config has been checked, before any data is generated, with ``RUN_DIR/machine.json`` (the CPU,
+    its vector instructions, the GPUs and torch of every start: ``posenet_lab/machine.py``).
     """
     space_to_depth = boolean_setting(cfg, "space_to_depth", True)
     compiled = compile_settings(cfg)
@@ -208,6 +210,9 @@ def train(cfg: DictConfig) -> dict:
     hparams.pop("hydra", None)
     if trainer.is_global_zero:
         write_config(run_dir, cfg)
+        machine = describe_machine()
+        write_machine(run_dir, machine)  # what it ran on (and so what ${bf16_where_native:} meant), for later notes
+        log.info("machine: %s", machine_line(machine))
     for logger in trainer.loggers:
         logger.log_hyperparams(hparams)
 

@@ -268,6 +268,7 @@ def test_a_folder_that_holds_a_run_is_not_trained_into_again(tmp_path, tiny_data
     first = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", *short("export=false", "test=false")))
     run = Path(first["run_dir"])
     config_before = (run / "config.yaml").read_text()
+    machine_before = json.loads((run / "machine.json").read_text())
     checkpoints_before = sorted(p.name for p in (run / "checkpoints").iterdir())
     with pytest.raises(ConfigError, match="already holds a run.*ckpt_path=<RUN_DIR>/checkpoints/last.ckpt"):
         train(make_cfg(tmp_path, tiny_data, "model=table2_row6", *short("export=false", "test=false")))
@@ -277,6 +278,8 @@ def test_a_folder_that_holds_a_run_is_not_trained_into_again(tmp_path, tiny_data
     resumed = train(make_cfg(tmp_path, tiny_data, "model=table1_row8", f"ckpt_path={run / 'checkpoints' / 'last.ckpt'}",
                              *short("trainer.max_epochs=2", "export=false", "test=false")))
     assert resumed["global_step"] == 4
+    machines = json.loads((run / "machine.json").read_text())  # one entry per start; the refused one added none
+    assert len(machine_before) == 1 and len(machines) == 2 and machines[0] == machine_before[0]
 
 
 def test_the_command_line_trains_into_the_folder_hydra_prepared(tmp_path, tiny_data):
