@@ -3,8 +3,9 @@
 bf16 autocast pays only on hardware with bf16 arithmetic: CUDA devices of compute capability 8.0 and newer, and
 CPUs with AMX or AVX512-BF16 (Intel Sapphire Rapids and newer, AMD Zen 4 and newer), where it made the training
 step 1.2-2.5x faster. Elsewhere bf16 is emulated and a step is 3-8x *slower* than in float32 (measured on an AVX2
-CPU, ``python -m benchmarks.models``). A recipe set for time to quality therefore names this resolver rather than
-``bf16-mixed``; the run's ``config.yaml`` records what it resolved to.
+CPU, ``python -m benchmarks.models``). A recipe that may run on either kind (``gpu_paper``) therefore names this
+resolver rather than ``bf16-mixed``; the run's ``config.yaml`` records what it resolved to and ``machine.json`` why.
+A faster step is not yet a faster result: ``experiment=cpu_fast`` runs float32 (its config says why).
 """
 
 from __future__ import annotations

@@ -16,14 +16,14 @@ def test_the_cpu_model_comes_from_cpuinfo_and_falls_back_without_it(tmp_path):
 
 
 def test_the_record_explains_what_the_recipes_resolve_to(monkeypatch):
-    # cpu_fast asks for ${bf16_where_native:...}: the machine's record says which way it went.
+    # A config that asks for ${bf16_where_native:...}: the machine's record says which way it went.
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
     monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda: False, raising=False)
     for amx, precision in ((False, "32-true"), (True, "bf16-mixed")):
         monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda amx=amx: amx, raising=False)
         info = machine.describe_machine()
         assert info["cpu_bf16_native"] is amx and info["gpus"] == []
-        assert compose("train", ["experiment=cpu_fast"]).trainer.precision == precision
+        assert compose("train", ["trainer.precision=${bf16_where_native:cpu}"]).trainer.precision == precision
         line = machine.machine_line(info)
         assert ("bf16 native" if amx else "bf16 emulated") in line and "no GPU" in line
     assert info["torch"] == torch.__version__ and info["cores"] >= 1

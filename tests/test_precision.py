@@ -37,9 +37,12 @@ def test_the_recipes_resolve_to_what_the_device_runs(monkeypatch):
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
     for probe, value in (("_is_amx_tile_supported", False), ("_is_avx512_bf16_supported", False)):
         monkeypatch.setattr(torch.cpu, probe, lambda value=value: value, raising=False)
-    assert compose("train", ["experiment=cpu_fast"]).trainer.precision == "32-true"
+    native = ["experiment=cpu_fast", "trainer.precision=${bf16_where_native:cpu}"]
+    assert compose("train", native).trainer.precision == "32-true"
     monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: True, raising=False)
-    assert compose("train", ["experiment=cpu_fast"]).trainer.precision == "bf16-mixed"
+    assert compose("train", native).trainer.precision == "bf16-mixed"
+    # cpu_fast itself runs float32 on every CPU (the bf16 runs of 2026-12-22 missed its target; its config says why)
+    assert compose("train", ["experiment=cpu_fast"]).trainer.precision == "32-true"
     assert compose("train", ["experiment=gpu_paper/table2_row6"]).trainer.precision == "32-true"  # no GPU here
     assert compose("train", ["experiment=cpu_fast", "trainer.precision=bf16-mixed"]).trainer.precision == "bf16-mixed"
 

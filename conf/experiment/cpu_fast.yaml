@@ -32,9 +32,12 @@
 #     a fresh root (this file's command) did not: 0.0198, 0.0193, 0.0189 at 4, 4.5, 5 epochs, level with 1e-3;
 #   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #     the test split is generated when the test stage begins, after training;
-#   - bf16 autocast for the convolutions where the CPU computes bf16 natively (AMX or AVX512-BF16: 1.28x faster
-#     steps; the geometry stays float32), float32 elsewhere, where bf16 is 3-8x slower
-#     (posenet_lab/precision.py).
+#   - float32 on every CPU (until 2026-12-22: bf16 autocast where the CPU computes bf16 natively, AMX or
+#     AVX512-BF16, 1.28x faster steps). With today's warp the three runs the notes put on an AVX512-BF16 CPU (bf16;
+#     seeds 0, 1, 2) had val EPE 0.0187-0.0191 at 5 epochs, the float32 runs on an AVX2 CPU 0.0159 and 0.0164
+#     (seed 2, lr 1e-3 and 5e-4) and 0.0189 (seed 0); machine and precision change together there, so this is the
+#     safer choice, not a proven one (docs/measurements.md, "a third session"). bf16 where it is native:
+#     'trainer.precision=${bf16_where_native:cpu}';
 #   - validated, checkpointed, tested and exported as an exponential moving average of the weights (decay 0.999
 #     per step of 16 pairs, about the last 16,000 pairs at any batch size; callbacks/ema.yaml), every half epoch
 #     (trainer.val_check_interval, about 8 s each). On one cached data root (2026-12-20) the average's val EPE per
@@ -68,7 +71,7 @@ optimizer:
 trainer:
   max_epochs: 6
   val_check_interval: 0.5  # the average is validated every half epoch: the run stops at the first at or below 0.0177
-  precision: ${bf16_where_native:${.accelerator}}
+  precision: 32-true  # every CPU runs the same arithmetic; bf16 is one setting away (above)
   enable_progress_bar: false
   log_every_n_steps: 50
 figure_every_n_epochs: 6
