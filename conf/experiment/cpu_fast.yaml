@@ -12,8 +12,9 @@
 # at 4.5 epochs (cpu_reference not run again that session: 0.36x its 75.3 min of the session before). The next run
 # (2026-12-21), after a change of float rounding in the warp's backward, had 0.0188 at 4.5 epochs and 0.0190 at 5:
 # between runs the late val EPE varies by more than the margin to 0.0177 (docs/measurements.md). With that code,
-# seeds 1 and 2 (2026-12-22) had 0.0187 and 0.0191 at 5 epochs, 0.0186 and 0.0184 at 6: today the recipe does not
-# reach 0.0177. 1 % of the validation pairs (ambiguous periodic textures) holds about 80 % of val EPE's squared error
+# seeds 1 and 2 (2026-12-22) had 0.0187 and 0.0191 at 5 epochs, 0.0186 and 0.0184 at 6, all under bf16 autocast.
+# In float32 (2026-12-22, an AVX2 CPU) seeds 0 and 2 passed 0.0177 at 4.5 epochs (0.0175 and 0.0166; 0.0157 and
+# 0.0159 at 5): hence float32 below. 1 % of the validation pairs (ambiguous periodic textures) holds about 80 % of val EPE's squared error
 # (the error budget of posenet_lab.evaluate; val/epe_without_worst in the logs).
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
@@ -25,18 +26,18 @@
 #     ambiguous) make three quarters of its sum of squares: a squared error fits the mean there, an L1 one mode.
 #     A squared error alone (loss.alpha=1) reached val/epe 0.0197 in 5 epochs but with 4x the median errors.
 #     The same outliers make val/epe move by a few 1e-4 between late epochs (0.0175 then 0.0182 in the run above);
-#   - lr 5e-4 (cpu_reference's) ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per
-#     step over the 6 epochs. Until 2026-12-22 the recipe had 1e-3; on one cached root with seed 2 (2026-12-22),
-#     val EPE at 4 and 5 epochs was 0.0175 and 0.0164 at 5e-4, 0.0200 and 0.0191 at 1e-3, and 2e-3 was further
-#     behind at every validation (0.0307 against 0.0246 at 3 epochs); the tail and the rest both gain. Seed 0 from
-#     a fresh root (this file's command) did not: 0.0198, 0.0193, 0.0189 at 4, 4.5, 5 epochs, level with 1e-3;
+#   - lr 1e-3 ramped up over the first 4,000 pairs (250 steps) and annealed by a cosine per step over the 6 epochs.
+#     In float32 (2026-12-22, an AVX2 CPU, one cached root) val EPE at 4, 4.5 and 5 epochs was 0.0181, 0.0166,
+#     0.0159 (seed 2) and 0.0186, 0.0175, 0.0157 (seed 0) at 1e-3, against 0.0175, 0.0166, 0.0164 and 0.0198,
+#     0.0193, 0.0189 at 5e-4 (cpu_reference's rate, this recipe's for one day on a comparison of float32 with bf16);
+#     2e-3 was behind at every validation (0.0307 against 0.0246 at 3 epochs);
 #   - the training pairs rendered with adaptive blur counts, held in memory with the validation and test sets;
 #     the test split is generated when the test stage begins, after training;
 #   - float32 on every CPU (until 2026-12-22: bf16 autocast where the CPU computes bf16 natively, AMX or
 #     AVX512-BF16, 1.28x faster steps). With today's warp the three runs the notes put on an AVX512-BF16 CPU (bf16;
-#     seeds 0, 1, 2) had val EPE 0.0187-0.0191 at 5 epochs, the float32 runs on an AVX2 CPU 0.0159 and 0.0164
-#     (seed 2, lr 1e-3 and 5e-4) and 0.0189 (seed 0); machine and precision change together there, so this is the
-#     safer choice, not a proven one (docs/measurements.md, "a third session"). bf16 where it is native:
+#     seeds 0, 1, 2, lr 1e-3) had val EPE 0.0187-0.0191 at 5 epochs, the float32 runs on an AVX2 CPU 0.0157 and
+#     0.0159 (seeds 0 and 2, lr 1e-3); machine and precision change together there, so this is the better-supported
+#     choice, not a proven one (docs/measurements.md, "a third session"). bf16 where it is native:
 #     'trainer.precision=${bf16_where_native:cpu}';
 #   - validated, checkpointed, tested and exported as an exponential moving average of the weights (decay 0.999
 #     per step of 16 pairs, about the last 16,000 pairs at any batch size; callbacks/ema.yaml), every half epoch
@@ -66,7 +67,7 @@ callbacks:
   stop_at_target:
     stopping_threshold: 0.0177  # cpu_reference's val EPE
 optimizer:
-  lr: 5.0e-4
+  lr: 1.0e-3
   warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32
 trainer:
   max_epochs: 6
