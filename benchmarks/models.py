@@ -39,8 +39,8 @@ from benchmarks.timing import interleaved_median_ms, median_ms
 from posenet_lab.allocator import keep_freed_memory
 from posenet_lab.configs import compose
 from posenet_lab.geometry import with_translation
-from posenet_lab.machine import machine_line
 from posenet_lab.losses import Loss, PhotometricLoss, TiltLoss
+from posenet_lab.machine import machine_line
 from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.precision import native_bf16
 from posenet_lab.training import PoseNetModule
