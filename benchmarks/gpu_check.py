@@ -130,11 +130,12 @@ def main(argv: list[str] | None = None) -> dict:
     card = torch.cuda.get_device_name() if gpu else None
     batches, repeats, backend = ((16, 64, 256), 5, "inductor") if gpu else ((2,), 1, "eager")
     start = time.perf_counter()
-    print(f"{machine_line()}; " + (f"GPU: {card}" if gpu else
+    machine = describe_machine()
+    print(f"{machine_line(machine)}; " + (f"GPU: {card}" if gpu else
           "no GPU found (torch.cuda.is_available() is False): a CPU dry run of the same code paths, batch 2; its "
           "figures are not GPU figures"), flush=True)
     results: dict = {"device": card or "cpu (dry run)", "torch": torch.__version__, "dry_run": not gpu,
-                     "machine": describe_machine(), "rows": {}}
+                     "machine": machine, "rows": {}}
     rows = [r.strip() for r in args.rows.split(",")]
     for name in rows:
         row = results["rows"].setdefault(name, {"paper": ROWS.get(name, name), "train": {}})

@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+from posenet_lab.configs import is_number, is_whole
+
 from .conftest import REPO
 
 
@@ -64,7 +66,5 @@ def test_one_except_catches_training_and_generation_config_errors():
 def test_settings_that_are_numbers(value, number, whole):
     """``is_number``: a finite int or float; ``is_whole``: an int of at least 1. A bool, which Python counts as an
     int, is neither."""
-    from posenet_lab.configs import is_number, is_whole
-
     assert is_number(value) is number
     assert is_whole(value) is whole
