@@ -117,6 +117,33 @@ def test_a_reference_batch_keeps_the_average_span_in_pairs(tmp_path):
     assert EMAWeightAveraging(decay=0.999).step_decay(128) == 0.999  # no reference: as given
 
 
+class RecordWeights(L.Callback):
+    """The weights after every optimizer step, by the zero-based index of that step."""
+
+    def __init__(self) -> None:
+        self.after_step: list[torch.Tensor] = []
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        self.after_step.append(pl_module.layer.weight.detach().clone())
+
+
+def test_the_average_is_the_moving_average_of_the_steps_it_is_updated_at(tmp_path):
+    # updated after steps 4, 6, ..., 14 (every 2nd from step 3 on; 16 steps in 2 epochs): the first update copies
+    record, module = RecordWeights(), Regression()
+    average = EMAWeightAveraging(decay=0.6, update_every_n_steps=2, update_starting_at_step=3)
+    trainer = L.Trainer(max_epochs=2, callbacks=[record, average], default_root_dir=tmp_path, logger=False,
+                        enable_progress_bar=False, enable_model_summary=False, accelerator="cpu", deterministic=True)
+    trainer.fit(module, train_dataloaders=loader(), val_dataloaders=loader(), weights_only=False)
+    assert len(record.after_step) == 16
+    expected = record.after_step[4]
+    for step in range(6, 16, 2):
+        expected = 0.6 * expected + 0.4 * record.after_step[step]
+    assert torch.allclose(module.layer.weight.detach(), expected, rtol=0, atol=1e-6)
+    assert not torch.allclose(module.layer.weight.detach(), record.after_step[-1])
+    assert [average.should_update(step_idx=i) for i in range(2, 7)] == [False, False, True, False, True]
+    assert not average.should_update(epoch_idx=1)  # never per epoch
+
+
 def test_a_reference_batch_needs_a_module_that_knows_its_global_batch(tmp_path):
     with pytest.raises(ValueError, match="callbacks.ema.reference_batch_size=8.*Regression has no global_batch"):
         fit(tmp_path, epochs=1, average=EMAWeightAveraging(decay=0.7, reference_batch_size=8))
@@ -149,7 +176,7 @@ def test_training_with_ema_tests_and_exports_the_average(tmp_path, tiny_data):
                                      "callbacks.ema.update_every_n_steps=0", "callbacks.ema.reference_batch_size=0",
                                      "callbacks.ema.reference_batch_size=2.5",
                                      "callbacks.ema.update_every_n_steps=true", "callbacks.ema.decay=false",
-                                     "callbacks.ema.decay=nan"])
+                                     "callbacks.ema.decay=nan", "callbacks.ema.update_starting_at_step=-1"])
 def test_a_bad_average_setting_fails_before_any_work(tmp_path, tiny_data, setting):
     cfg = make_cfg(tmp_path, tiny_data, "callbacks=[no_progress,ema]", setting, *short())
     with pytest.raises(Exception, match=setting.split("=")[0]):

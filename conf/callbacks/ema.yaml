@@ -1,4 +1,4 @@
-# An exponential moving average of the weights (posenet_lab/training/averaging.py: Lightning's EMAWeightAveraging,
+# An exponential moving average of the weights (posenet_lab/training/averaging.py: Lightning's WeightAveraging with
 # torch's AveragedModel): after every optimizer step avg <- decay * avg + (1 - decay) * weights. Validation, the
 # checkpoints' state_dict (hence the best checkpoint, the test and the export) and the network left after training
 # are the average; the checkpoints also keep the current weights, so a resumed run goes on with both. With decay
@@ -9,6 +9,7 @@ ema:
   _target_: posenet_lab.training.averaging.EMAWeightAveraging
   decay: 0.999
   update_every_n_steps: 1
+  update_starting_at_step: null  # the first optimizer step (zero-based) that updates the average; null: the first
   # decay is for steps of this many pairs (the paper's batch); at another global batch G the average uses
   # decay ** (G / reference_batch_size), so that it spans the same pairs at any batch size. null: decay as given.
   reference_batch_size: 16
