@@ -14,8 +14,11 @@
 # between runs the late val EPE varies by more than the margin to 0.0177 (docs/measurements.md). With that code,
 # seeds 1 and 2 (2026-12-22) had 0.0187 and 0.0191 at 5 epochs, 0.0186 and 0.0184 at 6, all under bf16 autocast.
 # In float32 (2026-12-22, an AVX2 CPU) seeds 0 and 2 passed 0.0177 at 4.5 epochs (0.0175 and 0.0166; 0.0157 and
-# 0.0159 at 5): hence float32 below. 1 % of the validation pairs (ambiguous periodic textures) holds about 80 % of val EPE's squared error
-# (the error budget of posenet_lab.evaluate; val/epe_without_worst in the logs).
+# 0.0159 at 5): hence float32 below. Timed from fresh data roots on idle cores of that CPU (2026-12-22, a fourth
+# session): 0.0175 at 4.5 epochs 35 min 5 s after the command, cpu_reference 0.0158 (its first at or below 0.0177,
+# after 9 epochs) at 72 min 55 s: 0.48x, and 5 s over 35 min. 1 % of the validation pairs (ambiguous periodic
+# textures) holds about 80 % of val EPE's squared error (the error budget of posenet_lab.evaluate;
+# val/epe_without_worst in the logs).
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and
 # size, so it is the same 2,000 pairs), with a recipe set for time to quality:
 #   - 21,000 training pairs for up to 6 epochs (cpu_reference: 20,000 for 10): generating a pair costs less than
