@@ -9,3 +9,4 @@ stop_at_target:
   stopping_threshold: ???   # required: the val/epe to stop at
   patience: 1000000         # never for want of improvement: only the threshold (or a non-finite val/epe) stops
   verbose: true
+  check_on_train_epoch_end: false  # after every validation (an epoch may have several, or none: validation_start.yaml)

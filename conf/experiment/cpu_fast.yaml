@@ -47,14 +47,18 @@
 #     (trainer.val_check_interval, about 8 s each). On one cached data root (2026-12-20) the average's val EPE per
 #     half epoch from 3.5 epochs on was 0.0209, 0.0184, 0.0161, 0.0143 against the weights' own 0.0203, 0.0190,
 #     0.0197, 0.0159: it falls steadily where the weights' moves by up to 5e-3, and it reaches 0.0177 at 4.5 epochs
-#     instead of 5. A 5-epoch cosine with the average was behind (0.0201 at 4 epochs).
-# All 6 epochs instead: callbacks=[no_progress,ema].
+#     instead of 5. A 5-epoch cosine with the average was behind (0.0201 at 4 epochs);
+#   - validated from the fourth epoch on (callbacks/validation_start.yaml, a schedule fixed before the run, as MLPerf
+#     Training's evaluation offsets): the six validations of the first three epochs cost about 10 s each, and the
+#     runs in the notes had val EPE 0.0245 or more at 3 epochs. The weights and the validated average do not
+#     depend on it (the same losses and val/epe to the digit with and without it, 40 steps on a cached root).
+# All 6 epochs: callbacks=[no_progress,ema]; every half epoch validated: callbacks.validation_start.first_epoch=0.
 defaults:
   - override /data: paper
   - override /model: table2_row6
   - override /loss: supervised_tails
   - override /scheduler: cosine_steps
-  - override /callbacks: [no_progress, stop_at_target, ema]
+  - override /callbacks: [no_progress, stop_at_target, ema, validation_start]
 
 tags: [cpu_fast]
 data:
@@ -69,6 +73,8 @@ data:
 callbacks:
   stop_at_target:
     stopping_threshold: 0.0177  # cpu_reference's val EPE
+  validation_start:
+    first_epoch: 3  # zero-based: validated at 3.5, 4, 4.5, ... epochs
 optimizer:
   lr: 1.0e-3
   warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32

@@ -27,6 +27,9 @@ data:
   num_pairs: {train: 1024, val: 128, test: 128}
   cache: device   # the 1,280 pairs decoded once into memory (180 MB), no loader worker competing for the 2 cores:
   num_workers: 0  # 149 s against 170 s for the same 7 epochs, the same val/epe (2-core AMD EPYC)
+  # The training pairs with adaptive render counts (as cpu_fast's): generated in about a third of the time; the
+  # validation and test pairs keep the preset's full render counts.
+  generate_overrides: {train: [data_gen.blur.adaptive=true]}
 optimizer:
   lr: 1.2e-3
   warmup_pairs: 2048  # two epochs of 1,024 pairs (128 steps of 16)
