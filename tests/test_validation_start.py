@@ -8,7 +8,9 @@ from pathlib import Path
 
 import lightning as L
 import pytest
+import torch
 from hydra.utils import instantiate
+from lightning.pytorch.callbacks import ModelCheckpoint
 
 from posenet_lab.configs import compose
 from posenet_lab.train import train
@@ -18,16 +20,25 @@ from .test_averaging import Regression, loader
 
 
 class RecordsValidations(Regression):
-    """Records the (epoch, step) of every validation outside the sanity check."""
+    """Records the (epoch, step) of every validation outside the sanity check, and at the start of every epoch the
+    step of ``last.ckpt`` in ``last_dir``."""
 
-    def __init__(self) -> None:
+    def __init__(self, last_dir: Path | None = None) -> None:
         super().__init__()
         self.validated_at: list[tuple[int, int]] = []
+        self.last_dir = last_dir
+        self.last_step_at_epoch_start: list[int | None] = []
 
     def validation_step(self, batch, batch_idx):
         if batch_idx == 0 and not self.trainer.sanity_checking:
             self.validated_at.append((self.current_epoch, self.global_step))
         super().validation_step(batch, batch_idx)
+
+    def on_train_epoch_start(self) -> None:
+        if self.last_dir is not None:
+            last = self.last_dir / "last.ckpt"
+            step = torch.load(last, weights_only=False)["global_step"] if last.exists() else None
+            self.last_step_at_epoch_start.append(step)
 
 
 def configured_callbacks(tmp_path: Path, first_epoch: int, threshold: float) -> list:
@@ -44,7 +55,7 @@ def configured_callbacks(tmp_path: Path, first_epoch: int, threshold: float) -> 
 
 @pytest.mark.parametrize("interval", [1.0, 0.5])
 def test_validation_runs_only_from_the_first_epoch_on(tmp_path, interval):
-    module = RecordsValidations()
+    module = RecordsValidations(last_dir=tmp_path / "checkpoints")
     trainer = L.Trainer(max_epochs=4, val_check_interval=interval, logger=False, enable_model_summary=False,
                         callbacks=configured_callbacks(tmp_path, 2, threshold=0.0))  # a threshold never reached
     trainer.fit(module, loader(), loader())
@@ -55,7 +66,22 @@ def test_validation_runs_only_from_the_first_epoch_on(tmp_path, interval):
     assert trainer.limit_val_batches == 1.0  # restored: a later trainer.validate validates
     best = trainer.checkpoint_callback.best_model_path
     assert Path(best).name == "epoch_003.ckpt"  # the best by val/loss, from the validated epochs only
-    assert (tmp_path / "checkpoints" / "last.ckpt").exists()
+    # last.ckpt is the end of every epoch, validated or not (a run killed in epoch 1 resumes from epoch 0's end)
+    assert module.last_step_at_epoch_start == [None, steps, 2 * steps, 3 * steps]
+
+
+def test_a_resume_in_the_middle_of_an_unvalidated_epoch_does_not_validate_it(tmp_path):
+    steps = 8
+    every_4 = ModelCheckpoint(dirpath=tmp_path / "steps", filename="{step}", every_n_train_steps=4, save_top_k=-1)
+    L.Trainer(max_epochs=2, logger=False, enable_model_summary=False,
+              callbacks=[every_4, *configured_callbacks(tmp_path / "a", 2, threshold=0.0)]).fit(
+        RecordsValidations(), loader(), loader())
+    middle_of_epoch_1 = tmp_path / "steps" / f"step={steps + steps // 2}.ckpt"
+    module = RecordsValidations()
+    trainer = L.Trainer(max_epochs=4, logger=False, enable_model_summary=False,
+                        callbacks=configured_callbacks(tmp_path / "b", 2, threshold=0.0))
+    trainer.fit(module, loader(), loader(), ckpt_path=middle_of_epoch_1, weights_only=False)
+    assert module.validated_at == [(2, 3 * steps), (3, 4 * steps)]
 
 
 def test_the_target_stops_at_the_first_validation_after_the_start(tmp_path):

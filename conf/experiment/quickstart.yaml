@@ -1,7 +1,10 @@
 # @package _global_
 # What `make demo` runs: about 3 minutes on 2 CPU cores (data generation, test and export included: 2 min 38 s on an
 # Intel machine with AMX, 3 min 25 s on an AMD EPYC with AVX2 only), on the embedded data, visibly learning (final
-# val EPE under half of predicting zero translation; see the README).
+# val EPE under half of predicting zero translation; see the README). With the training pairs' adaptive render
+# counts (2026-12-22, the AMD EPYC with AVX2, idle cores, from a fresh data root): the trained network 2 min 51 s
+# after the command, 3 min 13 s in all (the test split, the test and the export after it), under torch 2.13.0 and
+# 2.14.1 alike; val EPE over zero's, seeds 0/1/2: 0.423 / 0.481 / 0.398, the same to the digit under both.
 #
 # The recipe is set for time to quality: a higher learning rate than the paper's 2e-4, ramped up over the first two
 # epochs (optimizer.warmup_pairs) and annealed by a cosine schedule over 7 epochs (half the earlier 14).

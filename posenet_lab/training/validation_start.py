@@ -7,8 +7,9 @@ validation off during the epochs before ``first_epoch`` (zero-based) and on agai
 untouched. The logs then have no val/* rows before that epoch.
 
 It works through the trainer's ``limit_val_batches`` (0 disables validation; Lightning reads it before every
-validation check), restored to its configured value from ``first_epoch`` on and when training ends, so that a
-later ``trainer.validate`` sees the configured value.
+validation check, and counts the validation batches once, in the sanity check or at the first validation, with the
+configured value), set at the start of training (a run resumed mid-epoch starts there) and of every epoch, and
+restored when training ends or fails, so that a later ``trainer.validate`` sees the configured value.
 """
 
 from __future__ import annotations
@@ -39,11 +40,21 @@ class ValidationStart(Callback):
 
     def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._configured = trainer.limit_val_batches
+        self._apply(trainer)  # a run resumed mid-epoch starts without on_train_epoch_start
 
     def on_train_epoch_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._apply(trainer)
+
+    def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._restore(trainer)
+
+    def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
+        self._restore(trainer)
+
+    def _apply(self, trainer: L.Trainer) -> None:
         if self._configured is not None:
             trainer.limit_val_batches = 0 if trainer.current_epoch < self.first_epoch else self._configured
 
-    def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+    def _restore(self, trainer: L.Trainer) -> None:
         if self._configured is not None:
             trainer.limit_val_batches = self._configured
