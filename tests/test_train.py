@@ -144,7 +144,8 @@ def test_quickstart_loss_decreases(tmp_path, tiny_data):
     cfg = make_cfg(tmp_path, tiny_data, "experiment=quickstart", f"data.root={tiny_data}",
                    "trainer.max_epochs=10", "trainer.limit_val_batches=1", "trainer.log_every_n_steps=1",
                    "data.batch_size=4", "test=false", "export=false", "figure_every_n_epochs=2",
-                   "optimizer.warmup_pairs=64")  # the recipe's ramp is sized for its 1,024 pairs; these are 24
+                   "optimizer.warmup_pairs=64",  # the recipe's ramp is sized for its 1,024 pairs; these are 24
+                   "data.generate_overrides=null")  # the shared tiny set has the preset's render counts
     train(cfg)
     with open(next((tmp_path / "run" / "csv").glob("version_*/metrics.csv"))) as f:
         losses = [float(row["train/loss"]) for row in csv.DictReader(f) if row.get("train/loss")]
