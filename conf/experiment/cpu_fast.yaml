@@ -16,7 +16,9 @@
 # In float32 (2026-12-22, an AVX2 CPU) seeds 0 and 2 passed 0.0177 at 4.5 epochs (0.0175 and 0.0166; 0.0157 and
 # 0.0159 at 5): hence float32 below. Timed from fresh data roots on idle cores of that CPU (2026-12-22, a fourth
 # session): 0.0175 at 4.5 epochs 35 min 5 s after the command, cpu_reference 0.0158 (its first at or below 0.0177,
-# after 9 epochs) at 72 min 55 s: 0.48x, and 5 s over 35 min. 1 % of the validation pairs (ambiguous periodic
+# after 9 epochs) at 72 min 55 s: 0.48x, and 5 s over 35 min. Validated from the fourth epoch on (below; a fifth
+# session, the same machine kind, a fresh root): the same 0.0175 at 4.5 epochs at 39 min 19 s, in an hour when every
+# step took 15 % longer (0.327 s against 0.283 s). 1 % of the validation pairs (ambiguous periodic
 # textures) holds about 80 % of val EPE's squared error (the error budget of posenet_lab.evaluate;
 # val/epe_without_worst in the logs).
 # The same network, labels and validation set as cpu_reference (the val split is generated from the same seed and

@@ -4,7 +4,9 @@
 # val EPE under half of predicting zero translation; see the README). With the training pairs' adaptive render
 # counts (2026-12-22, the AMD EPYC with AVX2, idle cores, from a fresh data root): the trained network 2 min 51 s
 # after the command, 3 min 13 s in all (the test split, the test and the export after it), under torch 2.13.0 and
-# 2.14.1 alike; val EPE over zero's, seeds 0/1/2: 0.423 / 0.481 / 0.398, the same to the digit under both.
+# 2.14.1 alike; val EPE over zero's, seeds 0/1/2: 0.423 / 0.481 / 0.398, the same to the digit under both. An hour
+# later, in a slower hour of the same machine, a fresh clone's `make demo` had the same network about 3 min 38 s
+# after the command.
 #
 # The recipe is set for time to quality: a higher learning rate than the paper's 2e-4, ramped up over the first two
 # epochs (optimizer.warmup_pairs) and annealed by a cosine schedule over 7 epochs (half the earlier 14).
@@ -30,8 +32,8 @@ data:
   num_pairs: {train: 1024, val: 128, test: 128}
   cache: device   # the 1,280 pairs decoded once into memory (180 MB), no loader worker competing for the 2 cores:
   num_workers: 0  # 149 s against 170 s for the same 7 epochs, the same val/epe (2-core AMD EPYC)
-  # The training pairs with adaptive render counts (as cpu_fast's): generated in about a third of the time; the
-  # validation and test pairs keep the preset's full render counts.
+  # The training pairs with adaptive render counts (as cpu_fast's): 19-22 s for the 1,024 against 29 s with the
+  # full counts; the validation and test pairs keep the preset's full render counts.
   generate_overrides: {train: [data_gen.blur.adaptive=true]}
 optimizer:
   lr: 1.2e-3
