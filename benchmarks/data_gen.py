@@ -29,6 +29,7 @@ from data_gen.generate import generate, open_output
 from data_gen.pairs import PairGenerator, generate_in_worker, init_worker
 from data_gen.textures import build_texture_source
 from posenet_lab.configs import compose as compose_config
+from posenet_lab.machine import usable_cores
 
 HEIGHT, WIDTH = 224, 320
 
@@ -108,12 +109,12 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=1000,
                         help="pairs of the end-to-end run (fresh workers, one data set)")
     parser.add_argument("--rounds", type=int, default=8, help="alternating generator and bare rounds for the ratio")
-    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--workers", type=int, default=usable_cores())
     parser.add_argument("--out", default="outputs/benchmarks/data_gen.json")
     args = parser.parse_args()
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
-    results: dict = {"workers": args.workers, "cpu_count": os.cpu_count()}
+    results: dict = {"workers": args.workers, "cpu_count": os.cpu_count(), "usable_cores": usable_cores()}
 
     full, full_rate = timed_records([], 40)
     # The bare reference warps from a texture of the median size the generator placed.
@@ -162,7 +163,7 @@ def main() -> None:
         results["torch_renderer"]["cuda_pairs_per_s_1_worker"] = round(cuda_rate, 2)
         results["torch_renderer"]["cuda_device"] = torch.cuda.get_device_name()
 
-    print(f"data_gen benchmark ({args.workers} workers, {os.cpu_count()} cores)")
+    print(f"data_gen benchmark ({args.workers} workers, {usable_cores()} usable cores of {os.cpu_count()})")
     print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s (median of {args.rounds} rounds "
           f"of one chunk per worker, written)")
     print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s "

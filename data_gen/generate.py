@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from posenet_lab.cli import reports_errors
+from posenet_lab.machine import usable_cores
 
 from . import store
 from .config import identity, intrinsics_of, kill_after_chunks, validate
@@ -31,6 +32,15 @@ log = logging.getLogger(__name__)
 # With workers=null (every core), fewer pending pairs than this are generated in this process: a spawned worker
 # takes about 5 s to start (imports, textures), which one process spends on about 170 pairs of data_gen=paper.
 IN_PROCESS_BELOW_PAIRS = 256
+
+
+def worker_count(requested: int | None, chunks: int, todo: int) -> int:
+    """Generator processes: ``requested`` (``workers=``) or, with ``workers=null``, every core this process may run
+    on (its affinity: a container's, SLURM's or ``taskset``'s, not the machine's count), at most one per pending
+    chunk; with ``workers=null`` and fewer than ``IN_PROCESS_BELOW_PAIRS`` pending pairs, this process alone."""
+    if requested is None and todo < IN_PROCESS_BELOW_PAIRS:
+        return 1  # starting worker processes (about 5 s) would cost more than it saves
+    return min(int(requested or usable_cores()), max(1, chunks))
 
 
 def kill_run() -> None:
@@ -67,9 +77,7 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, textures, config: dict, c
     chunks = store.pending_chunks(group)
     work = [range(c * chunk_size, min((c + 1) * chunk_size, num_pairs)) for c in chunks]
     todo = sum(len(w) for w in work)
-    workers = min(int(cfg.workers or os.cpu_count() or 1), max(1, len(work)))
-    if cfg.workers is None and todo < IN_PROCESS_BELOW_PAIRS:
-        workers = 1  # starting worker processes (about 5 s) would cost more than it saves
+    workers = worker_count(cfg.workers, len(work), todo)
 
     start_time = time.perf_counter()
     bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)

@@ -1,7 +1,9 @@
 """``posenet_lab/machine.py``: what a run ran on, so that a note about it cannot mistake the machine."""
 
 import json
+import os
 
+import pytest
 import torch
 
 from posenet_lab import machine
@@ -39,3 +41,18 @@ def test_every_start_is_added_and_an_unreadable_file_is_kept(tmp_path):
     machine.write_machine(tmp_path, {"cpu": "C"})
     assert (tmp_path / "machine.json.unreadable").read_text() == "{not json"
     assert [s["cpu"] for s in json.loads(first.read_text())] == ["C"]
+
+
+@pytest.mark.parametrize("allowed", [{0}, {0, 1, 2}])
+def test_workers_follow_the_cores_this_process_may_use_not_the_machines(monkeypatch, tmp_path, allowed):
+    from data_gen.generate import IN_PROCESS_BELOW_PAIRS, worker_count
+    from posenet_lab.data import PairDataModule
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 16)  # the machine: 16 cores; this process may use len(allowed)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(allowed), raising=False)
+    many = IN_PROCESS_BELOW_PAIRS * 4
+    assert worker_count(None, chunks=32, todo=many) == len(allowed)
+    assert worker_count(None, chunks=2, todo=many) == min(2, len(allowed))  # at most one per pending chunk
+    assert worker_count(None, chunks=32, todo=IN_PROCESS_BELOW_PAIRS - 1) == 1  # too few pairs to spawn for
+    assert worker_count(5, chunks=32, todo=10) == 5  # workers= as asked
+    assert PairDataModule(root=tmp_path, num_workers=None).num_workers == len(allowed) - 1  # one core for training

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import lightning as L
 from omegaconf import DictConfig
 from torch.utils.data import DataLoader
+
+from posenet_lab.machine import usable_cores
 
 from .augment import build_augmentation
 from .dataset import PairDataset
@@ -73,7 +74,7 @@ class PairDataModule(L.LightningDataModule):
             raise ValueError(f"data.batch_size must be at least 1, got {batch_size}")
         self.root, self.format, self.generate, self.target = Path(root), format, generate, target
         self.batch_size, self.pin_memory, self.seed = int(batch_size), pin_memory, int(seed)
-        self.num_workers = max(0, (os.cpu_count() or 1) - 1) if num_workers is None else int(num_workers)
+        self.num_workers = max(0, usable_cores() - 1) if num_workers is None else int(num_workers)
         self.generate_workers, self.num_pairs = generate_workers, dict(num_pairs or {})
         self.generate_overrides = {k: list(v) for k, v in dict(generate_overrides or {}).items()}
         unknown = sorted(set(self.generate_overrides) - set(SPLITS))
