@@ -7,7 +7,7 @@ defaults:
 split: train          # train | val | test: picks the preset's split size and an independent random stream
 num_pairs: null       # null: the preset's size for this split
 seed: 0
-workers: null         # worker processes; null: every core of this machine
+workers: null         # worker processes; null: every core this process may use (its affinity)
 chunk_size: 32        # pairs per storage chunk and per work unit (part of the data set's identity)
 out: outputs/data/${data_gen.name}/${split}
 overwrite: false      # replace an existing data set made with another config

@@ -11,4 +11,4 @@ online:
   renderer: cv2           # cv2 in the loader workers | torch (batched grid_sample) on online.device
   device: cpu
   overrides: []           # more generator settings, e.g. [data_gen.blur.adaptive=true] (adaptive render counts)
-num_workers: null         # loader processes rendering the pairs (null: every core but one)
+num_workers: null         # loader processes rendering the pairs (null: every usable core but one)

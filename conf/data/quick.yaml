@@ -8,7 +8,7 @@ batch_size: 16
 num_workers: 1
 pin_memory: false
 seed: 0
-generate_workers: null   # generator processes (null: every core)
+generate_workers: null   # generator processes (null: every core this process may use)
 num_pairs: null          # {train: N, val: N, test: N} to change the preset's split sizes
 generate_overrides: null # {split: [generator settings]}; on the command line quoted:
                          # 'data.generate_overrides={train: ["data_gen.blur.adaptive=true"]}'
