@@ -105,16 +105,17 @@ def timed_records(overrides: list[str], count: int):
 
 
 def main() -> None:
+    cores = usable_cores()  # this process's affinity: what its workers can run on
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=1000,
                         help="pairs of the end-to-end run (fresh workers, one data set)")
     parser.add_argument("--rounds", type=int, default=8, help="alternating generator and bare rounds for the ratio")
-    parser.add_argument("--workers", type=int, default=usable_cores())
+    parser.add_argument("--workers", type=int, default=cores)
     parser.add_argument("--out", default="outputs/benchmarks/data_gen.json")
     args = parser.parse_args()
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
-    results: dict = {"workers": args.workers, "cpu_count": os.cpu_count(), "usable_cores": usable_cores()}
+    results: dict = {"workers": args.workers, "cpu_count": os.cpu_count(), "usable_cores": cores}
 
     full, full_rate = timed_records([], 40)
     # The bare reference warps from a texture of the median size the generator placed.
@@ -163,7 +164,7 @@ def main() -> None:
         results["torch_renderer"]["cuda_pairs_per_s_1_worker"] = round(cuda_rate, 2)
         results["torch_renderer"]["cuda_device"] = torch.cuda.get_device_name()
 
-    print(f"data_gen benchmark ({args.workers} workers, {usable_cores()} usable cores of {os.cpu_count()})")
+    print(f"data_gen benchmark ({args.workers} workers, {cores} usable cores of {os.cpu_count()})")
     print(f"  generator, data_gen=paper, 100 renders/exposure : {rate:8.2f} pairs/s (median of {args.rounds} rounds "
           f"of one chunk per worker, written)")
     print(f"  bare reference, 200 cv2.warpPerspective / pair  : {bare:8.2f} pairs/s "

@@ -9,11 +9,10 @@ from pathlib import Path
 import lightning as L
 import pytest
 import torch
-from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
 
 from posenet_lab.configs import compose
-from posenet_lab.train import train
+from posenet_lab.train import _instantiate_group, train
 
 from .helpers import make_cfg, short
 from .test_averaging import Regression, loader
@@ -50,7 +49,7 @@ def configured_callbacks(tmp_path: Path, first_epoch: int, threshold: float) -> 
     cfg.callbacks.stop_at_target.monitor = "val/loss"
     cfg.callbacks.model_checkpoint.monitor = "val/loss"
     cfg.callbacks.learning_rate_monitor = None  # these trainers have no logger
-    return [instantiate(c) for c in cfg.callbacks.values() if c is not None and "_target_" in c]
+    return _instantiate_group(cfg.callbacks)  # as train() builds them
 
 
 @pytest.mark.parametrize("interval", [1.0, 0.5])
