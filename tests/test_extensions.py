@@ -373,6 +373,45 @@ def test_validation_metrics_follow_the_declared_outputs():
     assert set(metrics_for(WithExtraOutput())) == {"t"}  # an output without metrics is simply not measured
 
 
+def _translation_metrics(predict) -> tuple[TranslationMetrics, dict[str, float]]:
+    """TranslationMetrics over 4 batches whose predictions are ``predict(true translations)``."""
+    metrics = TranslationMetrics()
+    for k in range(4):
+        batch, out = batch_and_output(stages=2, batch=8)
+        homo8 = torch.rand(8, 8, generator=torch.Generator().manual_seed(k)) * 0.2 - 0.1
+        batch = TrainingBatch(batch.img1, batch.img2, homo8, without_prior(homo8))
+        out.t_cam2[-1] = predict(homo8_translation(homo8))
+        metrics.update(batch, out)
+    return metrics, metrics.compute("val", torch.cat)
+
+
+def test_a_collapsed_network_is_told_by_the_spread_of_its_predictions():
+    good, numbers = _translation_metrics(lambda t: t + 0.01 * torch.randn(t.shape, generator=torch.Generator()))
+    assert 0.9 < numbers["val/t_spread"] < 1.1 and good.diagnose("val", numbers) == []
+    # One answer for every pair (with float noise): val/epe as zero's, and the log says what happened and what to do.
+    collapsed, numbers = _translation_metrics(lambda t: torch.full_like(t, 0.02) + 1e-5 * torch.rand(t.shape))
+    assert numbers["val/t_spread"] < 1e-3
+    (message,) = collapsed.diagnose("val", numbers)
+    assert "val/t_spread" in message and "collapsed" in message and "optimizer.warmup_pairs" in message
+    assert f"{numbers['val/zero_epe']:.4g}" in message
+    # Not measurable from one pair: no number, no warning.
+    single = TranslationMetrics()
+    batch, out = batch_and_output(stages=2, batch=1)
+    single.update(batch, out)
+    assert "val/t_spread" not in single.compute("val", torch.cat) and single.diagnose("val", {}) == []
+
+
+def test_training_logs_the_warning_for_a_collapsed_network(tmp_path, tiny_data, caplog, monkeypatch):
+    """The module passes every output metric's warnings to the log after each validation (not the sanity check)."""
+    monkeypatch.setattr(TranslationMetrics, "diagnose", lambda self, stage, metrics: [f"{stage} looked at"])
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "loss=supervised", *short(), "test=false",
+                   "export=false")
+    with caplog.at_level("WARNING", logger="posenet_lab.training.module"):
+        train(cfg)
+    warnings = [r.getMessage() for r in caplog.records if r.name == "posenet_lab.training.module"]
+    assert warnings.count("val looked at") == cfg.trainer.max_epochs
+
+
 def test_tilt_network_cascade_returns_the_tilt_and_its_warp():
     net = instantiate(compose("train", ["model=table4_row1"]).model).eval()
     from posenet_lab.models.export import example_inputs

@@ -201,9 +201,17 @@ class PoseNetModule(L.LightningModule):
         metrics: dict[str, float] = {}
         for metric in self.output_metrics.values():
             if metric.rows:
-                metrics.update(metric.compute(stage, self._gathered))
+                computed = metric.compute(stage, self._gathered)
+                metrics.update(computed)
+                if not self._sanity_checking() and self.global_rank == 0:
+                    for message in metric.diagnose(stage, computed):
+                        log.warning(message)
             metric.reset()
         return metrics
+
+    def _sanity_checking(self) -> bool:
+        """Lightning's few validation batches before training: their numbers are the initial weights'."""
+        return self._trainer is not None and self.trainer.sanity_checking
 
     def on_validation_epoch_end(self) -> None:
         metrics = self._epoch_metrics("val")

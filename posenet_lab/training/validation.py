@@ -27,6 +27,11 @@ Gather = Callable[[list[Tensor]], Tensor]
 
 OUTPUT_METRICS: Registry[type[OutputMetrics]] = Registry("validation metric", setting="net.output_names")
 
+# {stage}/t_spread below this: the network gives nearly one translation for every pair. Measured on cpu_fast's
+# network and validation set (docs/measurements.md, 2026-12-23): 0.0005-0.0017 after it collapsed at batch 64 with
+# lr 2e-3 ramped over 63 steps, 0.03-0.04 at initialisation, 0.8-0.96 trained.
+COLLAPSED_SPREAD = 0.005
+
 
 class OutputMetrics:
     """Accumulates one output's errors over an epoch.
@@ -52,19 +57,27 @@ class OutputMetrics:
         """A picture of the first pair for dashboards, or ``None``."""
         return None
 
+    def diagnose(self, stage: str, metrics: dict[str, float]) -> list[str]:
+        """Warnings a researcher should see in the log about this epoch's numbers (``metrics``: :meth:`compute`'s)."""
+        return []
+
     def reset(self) -> None:
         self.rows.clear()
 
 
 @OUTPUT_METRICS.register("t")
 class TranslationMetrics(OutputMetrics):
-    """World-frame end-point errors (the paper's), the same for predicting zero, and the mean photometric error
-    over valid pixels before the cascade (derotated) and after the prediction."""
+    """World-frame end-point errors (the paper's), the same for predicting zero, the mean photometric error over
+    valid pixels before the cascade (derotated) and after the prediction, and ``t_spread``: the predicted
+    translations' standard deviation over the pairs divided by the labels', averaged over x, y, z (about 1 for a
+    good network, near 0 for one that has collapsed to a single answer, whose val/epe then sits at zero's)."""
 
     needs_warps = True
 
     def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
         t = out.final("t")
+        self.add("t", t)
+        self.add("t_true", homo8_translation(batch.homo8_true))
         self.add("epe", epe_world(t, batch.homo8_true))
         self.add("zero", epe_world(torch.zeros_like(homo8_translation(batch.homo8_true)), batch.homo8_true))
         errors = [((w - batch.img1).abs() * v).flatten(1).sum(1) / v.flatten(1).sum(1).clamp_min(1)
@@ -83,7 +96,20 @@ class TranslationMetrics(OutputMetrics):
         before, after = gather(self.rows["photometric"]).mean(dim=0).tolist()
         metrics[f"{stage}/photometric_derotated"] = before
         metrics[f"{stage}/photometric"] = after
+        t, t_true = gather(self.rows["t"]), gather(self.rows["t_true"])
+        if len(t) > 1 and bool((t_true.std(dim=0) > 0).all()):
+            metrics[f"{stage}/t_spread"] = float((t.std(dim=0) / t_true.std(dim=0)).mean())
         return metrics
+
+    def diagnose(self, stage: str, metrics: dict[str, float]) -> list[str]:
+        spread = metrics.get(f"{stage}/t_spread")
+        if spread is None or spread >= COLLAPSED_SPREAD:
+            return []
+        return [f"{stage}/t_spread is {spread:.2g}: the network predicts nearly the same translation for every pair "
+                f"({stage}/epe {metrics[f'{stage}/epe']:.4g} against {metrics[f'{stage}/zero_epe']:.4g} for "
+                "predicting zero). It has most likely collapsed, which too high a learning rate at the start of a "
+                "run does, and does not recover: lower optimizer.lr or lengthen optimizer.warmup_pairs "
+                "(docs/measurements.md, 2026-12-23)"]
 
     def figure(self, batch: TrainingBatch, out: CascadeOutput) -> np.ndarray | None:
         return error_panel(batch.img1[0].float(), out.img2_warped[0][0].float(), out.img2_warped[-1][0].float(),
