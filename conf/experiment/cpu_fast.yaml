@@ -79,7 +79,10 @@ callbacks:
     first_epoch: 3  # zero-based: validated at 3.5, 4, 4.5, ... epochs
 optimizer:
   lr: 1.0e-3
-  warmup_pairs: 4000  # 250 steps of 16 pairs; at data.batch_size=128 (with optimizer.lr_scaling=sqrt), 32
+  # 250 steps of 16 pairs. At a larger batch the same pairs are fewer steps of a higher rate: at data.batch_size=64
+  # with optimizer.lr_scaling=sqrt, 63 steps up to 2e-3, which collapsed the network (val/t_spread 0.0009); 8,000
+  # pairs (125 steps) trained, 40-60 % behind batch 16 per sample (docs/measurements.md, 2026-12-23)
+  warmup_pairs: 4000
 trainer:
   max_epochs: 6
   val_check_interval: 0.5  # the average is validated every half epoch: the run stops at the first at or below 0.0177
