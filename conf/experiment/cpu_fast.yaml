@@ -81,7 +81,7 @@ optimizer:
   lr: 1.0e-3
   # 250 steps of 16 pairs. At a larger batch the same pairs are fewer steps of a higher rate: at data.batch_size=64
   # with optimizer.lr_scaling=sqrt, 63 steps up to 2e-3, which collapsed the network (val/t_spread 0.0009); 8,000
-  # pairs (125 steps) trained, 40-60 % behind batch 16 per sample (docs/measurements.md, 2026-12-23)
+  # pairs (125 steps) trained, 37-61 % behind batch 16 per sample (docs/measurements.md, 2026-12-23)
   warmup_pairs: 4000
 trainer:
   max_epochs: 6
