@@ -107,9 +107,9 @@ class TranslationMetrics(OutputMetrics):
             return []
         return [f"{stage}/t_spread is {spread:.2g}: the network predicts nearly the same translation for every pair "
                 f"({stage}/epe {metrics[f'{stage}/epe']:.4g} against {metrics[f'{stage}/zero_epe']:.4g} for "
-                "predicting zero). It has most likely collapsed, which too high a learning rate at the start of a "
-                "run does, and does not recover: lower optimizer.lr or lengthen optimizer.warmup_pairs "
-                "(docs/measurements.md, 2026-12-23)"]
+                "predicting zero). It has most likely collapsed, as too high a learning rate at the start of a run "
+                "makes it do (the collapsed runs measured did not recover): lower optimizer.lr or lengthen "
+                "optimizer.warmup_pairs (docs/measurements.md, 2026-12-23)"]
 
     def figure(self, batch: TrainingBatch, out: CascadeOutput) -> np.ndarray | None:
         return error_panel(batch.img1[0].float(), out.img2_warped[0][0].float(), out.img2_warped[-1][0].float(),
