@@ -228,7 +228,7 @@ class PoseNetModule(L.LightningModule):
     # ----------------------------------------------------------------------------------------------------------
 
     def _figure_due(self) -> bool:
-        if self.trainer is None or self.trainer.sanity_checking or self.figure_every_n_epochs <= 0:
+        if self._trainer is None or self._sanity_checking() or self.figure_every_n_epochs <= 0:
             return False
         return self.current_epoch % self.figure_every_n_epochs == 0 or self.current_epoch == self.trainer.max_epochs - 1
 

@@ -75,11 +75,11 @@ class TranslationMetrics(OutputMetrics):
     needs_warps = True
 
     def update(self, batch: TrainingBatch, out: CascadeOutput) -> None:
-        t = out.final("t")
+        t, t_true = out.final("t"), homo8_translation(batch.homo8_true)
         self.add("t", t)
-        self.add("t_true", homo8_translation(batch.homo8_true))
+        self.add("t_true", t_true)
         self.add("epe", epe_world(t, batch.homo8_true))
-        self.add("zero", epe_world(torch.zeros_like(homo8_translation(batch.homo8_true)), batch.homo8_true))
+        self.add("zero", epe_world(torch.zeros_like(t_true), batch.homo8_true))
         errors = [((w - batch.img1).abs() * v).flatten(1).sum(1) / v.flatten(1).sum(1).clamp_min(1)
                   for w, v in ((out.img2_warped[0], out.valid[0]), (out.img2_warped[-1], out.valid[-1]))]
         self.add("photometric", torch.stack(errors, dim=1))
