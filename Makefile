@@ -3,6 +3,7 @@
 PYTHON ?= python3
 VENV ?= .venv
 TORCH_SPEC ?= torch
+GPU_CHECK_ARGS ?=  # e.g. --out DIR/gpu_check.json --budget-s 200 (make gpu-check)
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
@@ -46,7 +47,7 @@ benchmark: $(STAMP)
 
 # At most about 5 minutes on whatever GPU it finds (benchmarks/gpu_check.py); without one, a CPU dry run of the same code.
 gpu-check: $(STAMP)
-	$(BIN)/python -m benchmarks.gpu_check
+	$(BIN)/python -m benchmarks.gpu_check $(GPU_CHECK_ARGS)
 
 clean:
 	rm -rf $(VENV) outputs .pytest_cache

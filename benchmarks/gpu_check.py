@@ -13,7 +13,12 @@ Table III row 4 is Table II row 4 self-supervised), it prints:
 - the projected minutes to the paper's sample count (25 epochs x 82,172 pairs x 2 directions) at the best rate (a
   compiled step's compilation, timed as its first call, included).
 Every figure of a row is measured in the same run as the others, so they compare with each other, not with a
-figure from another day or card. Steps whose turn comes after ``--budget-s`` are skipped and marked so.
+figure from another day or card. The steps run as ``experiment=gpu_paper/<row>`` trains (its ``channels_last`` and
+``trainer.benchmark``, cuDNN's choice of algorithm for the fixed input size).
+
+Made for a short lease of a GPU (:func:`plan`): the quick figures of every row first, the compiled steps last;
+what would start after ``--budget-s`` is skipped and marked so; a figure that fails records its error in its cell
+and the run goes on; ``--out`` is rewritten after every figure, so a run stopped from outside leaves what it measured.
 
 Without a GPU it says so and runs a dry run of the same code on the CPU: the same functions, batch 2, one timed
 step, ``torch.compile`` with the ``eager`` backend (no C++ toolchain needed), so that CI checks the code paths the
@@ -26,6 +31,8 @@ import argparse
 import json
 import tempfile
 import time
+import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -66,6 +73,7 @@ def training_rate(name: str, pairs: int, mode: str, device: str, repeats: int, c
     cfg = training_config(name)
     model = instantiate(cfg.model).to(device).train()
     model = model.to(memory_format=torch.channels_last) if cfg.channels_last else model
+    torch.backends.cudnn.benchmark = bool(cfg.trainer.get("benchmark") or False)  # as Lightning sets it for the run
     if device == "cuda":
         torch.cuda.reset_peak_memory_stats()
     compiled = None
@@ -119,10 +127,46 @@ def online_generation(device: str, pairs: int) -> float:
     return pairs / (time.perf_counter() - start)
 
 
+def plan(rows: list[str], batches: tuple[int, ...]) -> list[tuple]:
+    """The figures in the order they are measured, what a short lease of a GPU needs most coming first: the eager
+    steps of every row at every batch (seconds each), the batch-1 latencies, online generation, and last the compiled
+    steps (each compiles anew, tens of seconds on a GPU), the recipe's batch (the largest) first."""
+    eager = ("fp32", "bf16")
+    work: list[tuple] = [("train", name, pairs, mode) for name in rows for pairs in batches for mode in eager]
+    work += [("latency", name) for name in rows] + [("online",)]
+    work += [("train", name, pairs, "compiled") for pairs in sorted(batches, reverse=True) for name in rows]
+    return work
+
+
+def attempt(measure: Callable[[], dict | float]) -> dict | float | str:
+    """``measure()``, or what stopped it: one failing figure (a compiler error, a missing provider, too little
+    memory) is recorded in its cell, with the traceback on stderr, and the run goes on to the next."""
+    try:
+        return measure()
+    except torch.cuda.OutOfMemoryError:
+        torch.cuda.empty_cache()
+        return "out of memory"
+    except Exception as error:  # the figure's cell names the error; the others still get measured
+        traceback.print_exc()
+        torch._dynamo.reset()
+        first_line = (str(error).strip().splitlines() or [""])[0][:200]
+        return f"failed: {type(error).__name__}: {first_line}"
+
+
+def save(results: dict, out: Path) -> None:
+    """Write ``results`` so that a reader never sees half a file: after every figure, so that a run stopped at a
+    lease's limit leaves what it measured (``complete`` is false until the end)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_name(out.name + ".partial")
+    partial.write_text(json.dumps(results, indent=2) + "\n")
+    partial.replace(out)
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--budget-s", type=float, default=270.0, help="skip what would start after this (seconds)")
-    parser.add_argument("--out", default="outputs/benchmarks/gpu_check.json")
+    parser.add_argument("--out", default="outputs/benchmarks/gpu_check.json",
+                        help="the results as JSON, rewritten after every figure")
     parser.add_argument("--rows", default=",".join(ROWS))
     args = parser.parse_args(argv)
     gpu = torch.cuda.is_available()
@@ -135,42 +179,45 @@ def main(argv: list[str] | None = None) -> dict:
           "no GPU found (torch.cuda.is_available() is False): a CPU dry run of the same code paths, batch 2; its "
           "figures are not GPU figures"), flush=True)
     results: dict = {"device": card or "cpu (dry run)", "torch": torch.__version__, "dry_run": not gpu,
-                     "machine": machine, "rows": {}}
+                     "machine": machine, "complete": False, "rows": {}}
     rows = [r.strip() for r in args.rows.split(",")]
     for name in rows:
-        row = results["rows"].setdefault(name, {"paper": ROWS.get(name, name), "train": {}})
-        for pairs in batches:
-            for mode in MODES:
+        results["rows"][name] = {"paper": ROWS.get(name, name),
+                                 "train": {f"{mode}_b{pairs}": "not reached" for pairs in batches for mode in MODES},
+                                 "latency": "not reached"}
+    results["online_generation_pairs_per_s"] = "not reached"
+    out = Path(args.out)
+    with tempfile.TemporaryDirectory() as tmp:
+        for item in plan(rows, batches):
+            kind, name = item[0], item[1] if len(item) > 1 else None
+            over = time.perf_counter() - start > args.budget_s
+            if kind == "train":
+                pairs, mode = item[2], item[3]
                 key = f"{mode}_b{pairs}"
-                if time.perf_counter() - start > args.budget_s:
-                    row["train"][key] = "skipped (budget)"
-                    continue
-                try:
-                    row["train"][key] = training_rate(name, pairs, mode, device, repeats, backend)
-                except torch.cuda.OutOfMemoryError:
-                    row["train"][key] = "out of memory"
-                    torch.cuda.empty_cache()
-                print(f"  {name} {key}: {row['train'][key]}", flush=True)
-    for name in rows:
-        row = results["rows"][name]
-        if time.perf_counter() - start > args.budget_s:
-            row["latency"] = "skipped (budget)"
-            continue
-        with tempfile.TemporaryDirectory() as tmp:
-            row["latency"] = latency(name, device, 20 * repeats, Path(tmp))
+                value = "skipped (budget)" if over else attempt(
+                    lambda: training_rate(name, pairs, mode, device, repeats, backend))
+                results["rows"][name]["train"][key] = value
+                print(f"  {name} {key}: {value}", flush=True)
+            elif kind == "latency":
+                value = "skipped (budget)" if over else attempt(
+                    lambda: latency(name, device, 20 * repeats, Path(tmp)))
+                results["rows"][name]["latency"] = value
+                print(f"  {name} batch-1 latency: {value}", flush=True)
+            else:
+                value = "skipped (budget)" if over else attempt(lambda: online_generation(device, 40 if gpu else 2))
+                results["online_generation_pairs_per_s"] = value
+                print(f"  online generation: {value}", flush=True)
+            save(results, out)
+    for row in results["rows"].values():
         measured = [v for v in row["train"].values() if isinstance(v, dict)]
         if measured:  # the fastest way to the paper's samples, a compiled step's compilation included
             minutes = [(PAPER_SAMPLES / v["samples_per_s"] + v.get("compile_s", 0.0)) / 60 for v in measured]
             row["best_samples_per_s"] = max(v["samples_per_s"] for v in measured)
             row["paper_scale_minutes"] = min(minutes)
-    results["online_generation_pairs_per_s"] = (
-        online_generation(device, 40 if gpu else 2) if time.perf_counter() - start <= args.budget_s
-        else "skipped (budget)")
     results["seconds"] = time.perf_counter() - start
+    results["complete"] = True
     print(report(results))
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    save(results, out)
     print(f"wrote {out}")
     return results
 

@@ -40,6 +40,71 @@ def test_gpu_check_marks_what_its_budget_leaves_out(tmp_path):
     assert "skipped (budget)" in gpu_check.report(results)
 
 
+
+def _recorded_figures(monkeypatch, calls: list, fail_mode: str | None = None, stop_at_online: bool = False) -> None:
+    """gpu_check's measurements replaced by recorders: what is under test is the order, the cells and the file."""
+    def training_rate(name, pairs, mode, device, repeats, backend):
+        calls.append(("train", name, pairs, mode))
+        if mode == fail_mode:
+            raise RuntimeError("no C++ compiler found\n(the rest of a long message)")
+        return {"samples_per_s": 100.0, "step_ms": 20.0}
+
+    def latency(name, device, repeats, workdir):
+        calls.append(("latency", name))
+        return {"eager_ms": 1.0, "onnxruntime_ms": 2.0, "onnxruntime_provider": "CPUExecutionProvider",
+                "torch_export_ms": 1.5}
+
+    def online_generation(device, pairs):
+        calls.append(("online",))
+        if stop_at_online:
+            raise KeyboardInterrupt  # what a lease's time limit does to the run, from outside
+        return 5.0
+
+    monkeypatch.setattr(gpu_check, "training_rate", training_rate)
+    monkeypatch.setattr(gpu_check, "latency", latency)
+    monkeypatch.setattr(gpu_check, "online_generation", online_generation)
+
+
+def test_gpu_check_measures_the_quick_figures_of_every_row_before_any_compiled_step():
+    work = gpu_check.plan(["table1_row6", "table2_row6"], (16, 64, 256))
+    kinds = [item[0] if item[0] != "train" else item[3] for item in work]
+    last_quick = max(i for i, kind in enumerate(kinds) if kind != "compiled")
+    assert kinds.index("compiled") > last_quick  # every eager step, latency and the generation come first
+    assert kinds.index("latency") > max(i for i, kind in enumerate(kinds) if kind in ("fp32", "bf16"))
+    compiled = [item[2] for item in work if item[0] == "train" and item[3] == "compiled"]
+    assert compiled == [256, 256, 64, 64, 16, 16]  # the recipe's batch first, for every row
+    assert len(work) == len(set(work)) == 2 * 3 * 3 + 2 + 1  # each figure once
+
+
+def test_a_failing_gpu_check_figure_is_recorded_and_the_others_are_still_measured(tmp_path, monkeypatch, capsys):
+    calls: list = []
+    _recorded_figures(monkeypatch, calls, fail_mode="compiled")
+    out = tmp_path / "g.json"
+    results = gpu_check.main(["--rows", "table1_row6,table2_row6", "--budget-s", "1e9", "--out", str(out)])
+    for name in ("table1_row6", "table2_row6"):
+        train = results["rows"][name]["train"]
+        assert train["compiled_b2"] == "failed: RuntimeError: no C++ compiler found"
+        assert train["fp32_b2"]["samples_per_s"] == 100.0 and train["bf16_b2"]["samples_per_s"] == 100.0
+        assert results["rows"][name]["latency"]["eager_ms"] == 1.0
+    assert results["complete"] is True and json.loads(out.read_text()) == json.loads(json.dumps(results))
+    assert "failed: RuntimeError" in gpu_check.report(results)
+    assert "Traceback" in capsys.readouterr().err  # the whole error, for whoever reads the log
+    assert calls[-2:] == [("train", "table1_row6", 2, "compiled"), ("train", "table2_row6", 2, "compiled")]
+
+
+def test_a_gpu_check_stopped_from_outside_leaves_what_it_measured(tmp_path, monkeypatch):
+    calls: list = []
+    _recorded_figures(monkeypatch, calls, stop_at_online=True)
+    out = tmp_path / "g.json"
+    with pytest.raises(KeyboardInterrupt):
+        gpu_check.main(["--rows", "table2_row6", "--budget-s", "1e9", "--out", str(out)])
+    left = json.loads(out.read_text())
+    assert left["complete"] is False
+    row = left["rows"]["table2_row6"]
+    assert row["train"]["fp32_b2"]["samples_per_s"] == 100.0 and row["latency"]["onnxruntime_ms"] == 2.0
+    assert row["train"]["compiled_b2"] == "not reached" and left["online_generation_pairs_per_s"] == "not reached"
+    assert not list(tmp_path.glob("*.partial"))  # written whole each time, never left half-written
+
 PUBLISHED = os.environ.get("POSENET_PLANAR_DIR")
 
 

@@ -22,4 +22,5 @@ optimizer:
 trainer:
   accelerator: gpu
   precision: ${bf16_where_native:${.accelerator}}
+  benchmark: true  # cuDNN times its algorithms once for the fixed input size and keeps the fastest (unmeasured here)
   log_every_n_steps: 50
