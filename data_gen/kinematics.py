@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from posenet_lab.geometry import euler_rates_from_body_rates
+from posenet_lab.geometry import euler_rates_from_trig
 
 
 @dataclass
@@ -62,28 +62,33 @@ def interval_steps(fps: float, dt: float) -> int:
 def integrate(motions: list[Motion], dt: float, num_steps: int) -> np.ndarray:
     """Integrate a batch of motions from camera 1's start pose ``[euler0, 0, 0, -1]``.
 
+    The attitude is a recurrence, stepped one step at a time: its sines, cosines and tangents by torch, whose
+    functions give an element the same bits whatever the shape and strides of its tensor (numpy's differ from them in
+    the last bit for about 0.1 % of arguments), and its arithmetic in numpy, the same IEEE operations at a fraction
+    of torch's cost per call on a few numbers. The position then follows from every step's heading at once: the
+    heading frame's velocity in the world, ``R_z(yaw)^T @ v`` written out, summed step after step in order.
+
     Returns:
         ``(B, num_steps, 6)`` float64 pose rows ``[roll, pitch, yaw, x, y, z]`` at steps ``0 .. num_steps - 1``.
     """
-    with torch.inference_mode():  # hundreds of small steps: autograd's bookkeeping would cost a third
-        euler = torch.tensor(np.stack([m.euler0 for m in motions]), dtype=torch.float64)
-        vx, vy, vz = torch.tensor(np.stack([m.velocity_heading for m in motions]), dtype=torch.float64).unbind(-1)
-        body_rates = torch.tensor(np.stack([m.body_rates for m in motions]), dtype=torch.float64)
-        position = torch.zeros_like(euler)
-        position[:, 2] = -1.0
-        zeros = torch.zeros_like(euler[:, :2])
-        eulers, positions = [], []
-        for _ in range(num_steps):
-            eulers.append(euler)
-            positions.append(position)
-            # The heading frame's velocity in the world: R_z(yaw)^T @ v, written out (cos and sin of the same
-            # (B, 3) heading angles as euler_to_rotation would take, so the values are the same to the bit).
-            heading = torch.cat([zeros, euler[:, 2:]], dim=-1)
-            cos_yaw, sin_yaw = torch.cos(heading)[:, 2], torch.sin(heading)[:, 2]
-            velocity_world = torch.stack([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy, vz], dim=-1)
-            euler = euler + dt * euler_rates_from_body_rates(euler, body_rates)
-            position = position + dt * velocity_world
-        return torch.cat([torch.stack(eulers, dim=1), torch.stack(positions, dim=1)], dim=-1).numpy()
+    euler = np.stack([m.euler0 for m in motions]).astype(np.float64)
+    body_rates = np.stack([m.body_rates for m in motions]).astype(np.float64).T  # p, q, r: (B,) each
+    eulers = np.empty((len(motions), num_steps, 3))
+    for k in range(num_steps):
+        eulers[:, k] = euler
+        sin_roll = torch.sin(torch.from_numpy(euler[:, 0])).numpy()
+        cos_roll, cos_pitch = torch.cos(torch.from_numpy(euler[:, :2])).numpy().T
+        tan_pitch = torch.tan(torch.from_numpy(euler[:, 1])).numpy()
+        rates = euler_rates_from_trig(sin_roll, cos_roll, tan_pitch, cos_pitch, *body_rates)
+        euler = euler + dt * np.stack(rates, axis=-1)
+    yaw = torch.from_numpy(eulers[..., 2])
+    cos_yaw, sin_yaw = torch.cos(yaw).numpy(), torch.sin(yaw).numpy()  # (B, num_steps)
+    vx, vy, vz = (np.stack([m.velocity_heading for m in motions]).astype(np.float64)[:, None, k] for k in range(3))
+    velocity_world = np.stack(
+        [cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy, np.broadcast_to(vz, cos_yaw.shape)], axis=-1)
+    start = np.broadcast_to(np.array([0.0, 0.0, -1.0]), (len(motions), 1, 3))
+    positions = np.add.accumulate(np.concatenate([start, dt * velocity_world[:, :-1]], axis=1), axis=1)
+    return np.concatenate([eulers, positions], axis=-1)
 
 
 def render_steps(exposure_n: int, interval_n: int) -> tuple[np.ndarray, np.ndarray]:

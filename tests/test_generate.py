@@ -224,6 +224,17 @@ def test_integration_gives_the_rotation_matrix_forms_poses_to_the_bit():
         assert np.array_equal(kinematics.integrate(motions, 1.0e-3, 60), with_matrices(motions, 1.0e-3, 60))
 
 
+
+def test_torch_trigonometry_gives_an_element_the_same_bits_in_any_tensor():
+    """What ``kinematics.integrate`` relies on to take the sines and cosines of a step's angles and of all headings at
+    once: torch's float64 sin, cos and tan of an element do not depend on its tensor's shape, strides or position."""
+    angles = (torch.rand(1001, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64) - 0.5) * 3.0
+    for fn in (torch.sin, torch.cos, torch.tan):
+        whole = fn(angles)
+        assert torch.equal(torch.stack([fn(angles[:, j]) for j in range(3)], dim=-1), whole)  # strided columns
+        assert torch.equal(fn(angles.T.contiguous()).T, whole)
+        assert torch.equal(torch.cat([fn(angles[i : i + 1]) for i in range(0, 50)]), whole[:50])  # one row each
+
 def test_torch_renderer_matches_cv2_within_one_grey_level(generate_cfg, tmp_path):
     cfg = generate_cfg("num_pairs=4")
     a = PairGenerator(cfg).generate(range(4)).records

@@ -35,6 +35,7 @@ from .homography import (
 )
 from .rotations import (
     euler_rates_from_body_rates,
+    euler_rates_from_trig,
     euler_to_rotation,
     plane_normal_in_camera,
     rotation_to_euler,
@@ -54,6 +55,7 @@ __all__ = [
     "camera_H_plane",
     "compose_translation",
     "euler_rates_from_body_rates",
+    "euler_rates_from_trig",
     "euler_to_rotation",
     "exposure_poses",
     "homo8_attitude",

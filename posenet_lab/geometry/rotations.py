@@ -73,13 +73,20 @@ def euler_rates_from_body_rates(euler_rpy: Tensor, body_rates: Tensor) -> Tensor
     _check_last_dim(euler_rpy, 3, "euler_rpy")
     _check_last_dim(body_rates, 3, "body_rates")
     roll, pitch = euler_rpy[..., 0], euler_rpy[..., 1]
-    p, q, r = body_rates.unbind(-1)
-    sr, cr = torch.sin(roll), torch.cos(roll)
-    tp, cp = torch.tan(pitch), torch.cos(pitch)
-    roll_rate = p + (q * sr + r * cr) * tp
-    pitch_rate = q * cr - r * sr
-    yaw_rate = (q * sr + r * cr) / cp
-    return torch.stack([roll_rate, pitch_rate, yaw_rate], dim=-1)
+    rates = euler_rates_from_trig(torch.sin(roll), torch.cos(roll), torch.tan(pitch), torch.cos(pitch),
+                                  *body_rates.unbind(-1))
+    return torch.stack(rates, dim=-1)
+
+
+def euler_rates_from_trig(sin_roll, cos_roll, tan_pitch, cos_pitch, p, q, r):
+    """The arithmetic of :func:`euler_rates_from_body_rates`, given the roll's sine and cosine, the pitch's tangent
+    and cosine and the body rates ``p, q, r``: ``(roll_rate, pitch_rate, yaw_rate)``.
+
+    Tensors or numpy arrays alike: the same IEEE operations give the same bits in both. A loop of many small steps
+    (``data_gen.kinematics``) runs them in numpy, whose calls on a few numbers cost a fraction of torch's.
+    """
+    along = q * sin_roll + r * cos_roll
+    return p + along * tan_pitch, q * cos_roll - r * sin_roll, along / cos_pitch
 
 
 def plane_normal_in_camera(roll_pitch: Tensor) -> Tensor:
