@@ -166,6 +166,7 @@ def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):
 @pytest.mark.parametrize("overrides", [
     ["loss=photometric_ssim"],
     ["optimizer=adamw", "scheduler=cosine"],
+    ["optimizer.fused=true"],
     ["data.augment=camera"],
     ["~scheduler"],
 ])
@@ -187,6 +188,9 @@ def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data)
     assert isinstance(scheduler, torch.optim.lr_scheduler.CosineAnnealingLR) and scheduler.T_max == 7
     default = build_module(make_cfg(tmp_path, tiny_data), instantiate(cfg.model), tmp_path).configure_optimizers()
     assert isinstance(default["optimizer"], torch.optim.Adam)  # the paper's Adam + halving stays the default
+    assert default["optimizer"].defaults["fused"] is None  # torch's choice unless optimizer.fused says otherwise
+    fused = make_cfg(tmp_path, tiny_data, "optimizer.fused=true")
+    assert build_module(fused, instantiate(cfg.model), tmp_path).configure_optimizers()["optimizer"].defaults["fused"]
     assert default["lr_scheduler"]["scheduler"].milestones == {5: 1, 10: 1, 15: 1, 20: 1}
 
 
