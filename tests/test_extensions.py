@@ -377,6 +377,16 @@ def test_validation_metrics_follow_the_declared_outputs():
     assert set(metrics_for(WithExtraOutput())) == {"t"}  # an output without metrics is simply not measured
 
 
+
+def test_a_module_outside_a_trainer_gathers_its_own_rows(tmp_path, tiny_data):
+    """One process, or none attached (a notebook computing an epoch's metrics by hand): the rows as they are."""
+    from posenet_lab.train import build_module
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8")
+    module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
+    rows = module._gathered([torch.ones(2, 3), torch.zeros(1, 3)])
+    assert torch.equal(rows, torch.tensor([[1.0] * 3, [1.0] * 3, [0.0] * 3]))
+
 def _translation_metrics(predict) -> tuple[TranslationMetrics, dict[str, float]]:
     """TranslationMetrics over 4 batches whose predictions are ``predict(true translations)``."""
     metrics = TranslationMetrics()

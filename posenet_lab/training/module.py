@@ -193,7 +193,7 @@ class PoseNetModule(L.LightningModule):
     def _gathered(self, parts: list[Tensor]) -> Tensor:
         """The epoch's rows from every process (DDP shards the validation set)."""
         rows = torch.cat(parts)
-        if self.trainer is not None and self.trainer.world_size > 1:
+        if self._trainer is not None and self.trainer.world_size > 1:  # Lightning's property raises without one
             rows = self.all_gather(rows.to(self.device)).flatten(0, 1).cpu()
         return rows
 
