@@ -64,7 +64,7 @@ def integrate(motions: list[Motion], dt: float, num_steps: int) -> np.ndarray:
 
     The attitude is a recurrence, stepped one step at a time: its sines, cosines and tangents by torch, whose
     functions give an element the same bits whatever the shape and strides of its tensor (numpy's differ from them in
-    the last bit for about 0.1 % of arguments), and its arithmetic in numpy, the same IEEE operations at a fraction
+    the last bit for 0.1-0.2 % of arguments), and its arithmetic in numpy, the same IEEE operations at a fraction
     of torch's cost per call on a few numbers. The position then follows from every step's heading at once: the
     heading frame's velocity in the world, ``R_z(yaw)^T @ v`` written out, summed step after step in order.
 
@@ -83,7 +83,8 @@ def integrate(motions: list[Motion], dt: float, num_steps: int) -> np.ndarray:
         euler = euler + dt * np.stack(rates, axis=-1)
     yaw = torch.from_numpy(eulers[..., 2])
     cos_yaw, sin_yaw = torch.cos(yaw).numpy(), torch.sin(yaw).numpy()  # (B, num_steps)
-    vx, vy, vz = (np.stack([m.velocity_heading for m in motions]).astype(np.float64)[:, None, k] for k in range(3))
+    velocity_heading = np.stack([m.velocity_heading for m in motions]).astype(np.float64)[:, None]  # (B, 1, 3)
+    vx, vy, vz = velocity_heading[..., 0], velocity_heading[..., 1], velocity_heading[..., 2]
     velocity_world = np.stack(
         [cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy, np.broadcast_to(vz, cos_yaw.shape)], axis=-1)
     start = np.broadcast_to(np.array([0.0, 0.0, -1.0]), (len(motions), 1, 3))
