@@ -33,6 +33,7 @@ import tempfile
 import time
 import traceback
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import torch
@@ -127,15 +128,31 @@ def online_generation(device: str, pairs: int) -> float:
     return pairs / (time.perf_counter() - start)
 
 
-def plan(rows: list[str], batches: tuple[int, ...]) -> list[tuple]:
+@dataclass(frozen=True)
+class Figure:
+    """One cell of the results: the keys that lead to it in the results (``rows, <row>, train, fp32_b16``) and the
+    call that measures it."""
+
+    keys: tuple[str, ...]
+    measure: Callable[[], dict | float]
+
+
+def plan(rows: list[str], batches: tuple[int, ...], device: str, repeats: int, backend: str,
+         workdir: Path) -> list[Figure]:
     """The figures in the order they are measured, what a short lease of a GPU needs most coming first: the eager
     steps of every row at every batch (seconds each), the batch-1 latencies, online generation, and last the compiled
     steps (each compiles anew, tens of seconds on a GPU), the recipe's batch (the largest) first."""
-    eager = ("fp32", "bf16")
-    work: list[tuple] = [("train", name, pairs, mode) for name in rows for pairs in batches for mode in eager]
-    work += [("latency", name) for name in rows] + [("online",)]
-    work += [("train", name, pairs, "compiled") for pairs in sorted(batches, reverse=True) for name in rows]
-    return work
+    def step(name: str, pairs: int, mode: str) -> Figure:
+        return Figure(("rows", name, "train", f"{mode}_b{pairs}"),
+                      lambda: training_rate(name, pairs, mode, device, repeats, backend))
+
+    figures = [step(name, pairs, mode) for name in rows for pairs in batches for mode in ("fp32", "bf16")]
+    figures += [Figure(("rows", name, "latency"), lambda name=name: latency(name, device, 20 * repeats, workdir))
+                for name in rows]
+    online_pairs = 40 if device == "cuda" else 2
+    figures.append(Figure(("online_generation_pairs_per_s",), lambda: online_generation(device, online_pairs)))
+    figures += [step(name, pairs, "compiled") for pairs in sorted(batches, reverse=True) for name in rows]
+    return figures
 
 
 def attempt(measure: Callable[[], dict | float]) -> dict | float | str:
@@ -188,25 +205,15 @@ def main(argv: list[str] | None = None) -> dict:
     results["online_generation_pairs_per_s"] = "not reached"
     out = Path(args.out)
     with tempfile.TemporaryDirectory() as tmp:
-        for item in plan(rows, batches):
-            kind, name = item[0], item[1] if len(item) > 1 else None
+        for figure in plan(rows, batches, device, repeats, backend, Path(tmp)):
             over = time.perf_counter() - start > args.budget_s
-            if kind == "train":
-                pairs, mode = item[2], item[3]
-                key = f"{mode}_b{pairs}"
-                value = "skipped (budget)" if over else attempt(
-                    lambda: training_rate(name, pairs, mode, device, repeats, backend))
-                results["rows"][name]["train"][key] = value
-                print(f"  {name} {key}: {value}", flush=True)
-            elif kind == "latency":
-                value = "skipped (budget)" if over else attempt(
-                    lambda: latency(name, device, 20 * repeats, Path(tmp)))
-                results["rows"][name]["latency"] = value
-                print(f"  {name} batch-1 latency: {value}", flush=True)
-            else:
-                value = "skipped (budget)" if over else attempt(lambda: online_generation(device, 40 if gpu else 2))
-                results["online_generation_pairs_per_s"] = value
-                print(f"  online generation: {value}", flush=True)
+            value = "skipped (budget)" if over else attempt(figure.measure)
+            *parents, last = figure.keys
+            cell = results
+            for key in parents:
+                cell = cell[key]
+            cell[last] = value
+            print(f"  {' '.join(figure.keys[1:] if parents else figure.keys)}: {value}", flush=True)
             save(results, out)
     for row in results["rows"].values():
         measured = [v for v in row["train"].values() if isinstance(v, dict)]

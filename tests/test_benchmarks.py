@@ -65,15 +65,16 @@ def _recorded_figures(monkeypatch, calls: list, fail_mode: str | None = None, st
     monkeypatch.setattr(gpu_check, "online_generation", online_generation)
 
 
-def test_gpu_check_measures_the_quick_figures_of_every_row_before_any_compiled_step():
-    work = gpu_check.plan(["table1_row6", "table2_row6"], (16, 64, 256))
-    kinds = [item[0] if item[0] != "train" else item[3] for item in work]
+def test_gpu_check_measures_the_quick_figures_of_every_row_before_any_compiled_step(tmp_path):
+    figures = gpu_check.plan(["table1_row6", "table2_row6"], (16, 64, 256), "cuda", 5, "inductor", tmp_path)
+    keys = [figure.keys for figure in figures]  # the plan is made without measuring anything
+    kinds = [k[3].split("_b")[0] if k[-2:-1] == ("train",) else k[-1] for k in keys]
     last_quick = max(i for i, kind in enumerate(kinds) if kind != "compiled")
     assert kinds.index("compiled") > last_quick  # every eager step, latency and the generation come first
     assert kinds.index("latency") > max(i for i, kind in enumerate(kinds) if kind in ("fp32", "bf16"))
-    compiled = [item[2] for item in work if item[0] == "train" and item[3] == "compiled"]
-    assert compiled == [256, 256, 64, 64, 16, 16]  # the recipe's batch first, for every row
-    assert len(work) == len(set(work)) == 2 * 3 * 3 + 2 + 1  # each figure once
+    compiled = [k[3] for k in keys if k[-1].startswith("compiled")]
+    assert compiled == ["compiled_b256"] * 2 + ["compiled_b64"] * 2 + ["compiled_b16"] * 2  # the recipe's first
+    assert len(keys) == len(set(keys)) == 2 * 3 * 3 + 2 + 1  # each figure once
 
 
 def test_a_failing_gpu_check_figure_is_recorded_and_the_others_are_still_measured(tmp_path, monkeypatch, capsys):
