@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> dict:
     if not (Path(args.data) / "zarr.json").exists():
         raise SystemExit(f"error: --data {args.data} is not a native data set (make demo generates the default)")
 
-    cfg = compose("train", ["model=table2_row6", "optimizer.lr=1e-3", *args.overrides])
+    # No warm-up unless asked for (optimizer.warmup_steps or warmup_pairs): one batch, a few steps.
+    cfg = compose("train", ["model=table2_row6", "optimizer.lr=1e-3", "optimizer.warmup_pairs=0", *args.overrides])
     torch.manual_seed(args.seed)
     dataset = PairDataset(args.data, "native", args.target)
     if len(dataset) < args.pairs:

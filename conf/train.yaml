@@ -12,7 +12,7 @@ defaults:
   - logger: default
   - paths: default
   - hydra: default
-  - experiment: null
+  - experiment: default   # the laptop recipe (conf/experiment/default.yaml); paper rows name their own
   - hparams_search: null
   - debug: null
   - optional local: default

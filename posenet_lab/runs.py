@@ -173,7 +173,10 @@ def loss_name(loss_cfg: DictConfig) -> str:
     """The short name of a run's loss (``supervised``, ``photometric``...), for reports."""
     if loss_cfg.get("name"):  # configs of runs before losses were objects
         return str(loss_cfg.name)
-    return str(getattr(get_class(loss_cfg._target_), "name", loss_cfg._target_.rsplit(".", 1)[-1]))
+    cls = get_class(loss_cfg._target_)
+    if hasattr(cls, "name_of"):  # a class with several forms names each (photometric, photometric_paper)
+        return str(cls.name_of(loss_cfg))
+    return str(getattr(cls, "name", loss_cfg._target_.rsplit(".", 1)[-1]))
 
 
 def find_checkpoint(run_dir: str | Path, which: str = "best") -> Path:

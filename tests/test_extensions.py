@@ -154,7 +154,8 @@ class EndpointL1(Loss):
 
 
 def test_a_new_loss_trains_through_its_target_alone(tmp_path, tiny_data):
-    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", f"loss._target_={__name__}.EndpointL1")
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "debug=fdr", "loss=supervised",
+                   f"loss._target_={__name__}.EndpointL1")
     result = train(cfg)
     assert result["loss"] == "endpoint_l1" and result["global_step"] == 1
 
@@ -187,11 +188,16 @@ def test_optimizer_and_scheduler_are_the_configured_classes(tmp_path, tiny_data)
     scheduler = configured["lr_scheduler"]["scheduler"]
     assert isinstance(scheduler, torch.optim.lr_scheduler.CosineAnnealingLR) and scheduler.T_max == 7
     default = build_module(make_cfg(tmp_path, tiny_data), instantiate(cfg.model), tmp_path).configure_optimizers()
-    assert isinstance(default["optimizer"], torch.optim.Adam)  # the paper's Adam + halving stays the default
+    assert isinstance(default["optimizer"], torch.optim.Adam)  # experiment=default: Adam at 1e-3, cosine over 12
+    assert default["optimizer"].param_groups[0]["initial_lr"] == 1e-3
+    assert isinstance(default["lr_scheduler"]["scheduler"], torch.optim.lr_scheduler.CosineAnnealingLR)
     assert default["optimizer"].defaults["fused"] is None  # torch's choice unless optimizer.fused says otherwise
     fused = make_cfg(tmp_path, tiny_data, "optimizer.fused=true")
     assert build_module(fused, instantiate(cfg.model), tmp_path).configure_optimizers()["optimizer"].defaults["fused"]
-    assert default["lr_scheduler"]["scheduler"].milestones == {5: 1, 10: 1, 15: 1, 20: 1}
+    paper = make_cfg(tmp_path, tiny_data, "experiment=paper/table1_row8")  # the paper's Adam + halving
+    paper_optim = build_module(paper, instantiate(paper.model), tmp_path).configure_optimizers()
+    assert paper_optim["optimizer"].param_groups[0]["initial_lr"] == 2e-4
+    assert paper_optim["lr_scheduler"]["scheduler"].milestones == {5: 1, 10: 1, 15: 1, 20: 1}
 
 
 def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, tiny_data):
@@ -199,7 +205,8 @@ def test_warmup_scales_the_first_steps_and_leaves_the_schedule_alone(tmp_path, t
 
     from posenet_lab.train import build_module
 
-    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.lr=0.01", "optimizer.warmup_steps=4")
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.lr=0.01", "optimizer.warmup_steps=4",
+                   "optimizer.warmup_pairs=0")
     module = build_module(cfg, instantiate(cfg.model), tmp_path / "figures")
     weight = torch.nn.Parameter(torch.zeros(5))
     optimizer = module.optimizer_factory([weight])
@@ -236,7 +243,8 @@ def test_warmup_in_pairs_ramps_over_the_same_data_at_any_global_batch(tmp_path, 
     assert module.warmup_length() == steps  # 256 pairs over the global batch, rounded up (96 pairs: 2.67 -> 3)
     assert factors == pytest.approx([(k + 1) / steps for k in range(steps)] + [1.0, 1.0])
     if batch * world * accumulate == 16:  # at the batch it was written for, a ramp in pairs is the ramp in steps
-        by_steps = build_module(make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_steps=16"),
+        by_steps = build_module(make_cfg(tmp_path, tiny_data, "model=table1_row8", "optimizer.warmup_steps=16",
+                                        "optimizer.warmup_pairs=0"),
                                 instantiate(cfg.model), tmp_path / "figures")
         assert factors == pytest.approx([by_steps.warmup_factor(step) for step in range(steps + 2)])
 
@@ -310,7 +318,8 @@ def test_lr_scaling_follows_the_global_batch(tmp_path, tiny_data, rule, batch, w
 @pytest.mark.parametrize("override,message", [
     ("optimizer.lr_scaling=cubic", "optimizer.lr_scaling='cubic' must be one of"),
     ("optimizer.lr_scaling=sqrt ~optimizer.lr", "optimizer.lr_scaling='sqrt' needs optimizer.lr to scale"),
-    ("+scheduler.run_length=T_max", "scheduler.run_length='T_max' is not an argument of the scheduler"),
+    ("scheduler=multistep +scheduler.run_length=T_max",
+     "scheduler.run_length='T_max' is not an argument of the scheduler"),
     ("scheduler=cosine_steps +scheduler.T_max=30", "scheduler.run_length='T_max' must name .*drop scheduler.T_max"),
     ("optimizer.warmup_steps=-3", "optimizer.warmup_steps=-3 must be a whole number"),
     ("optimizer.warmup_pairs=1.5", "optimizer.warmup_pairs=1.5 must be a whole number"),

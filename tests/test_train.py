@@ -30,9 +30,14 @@ SUBPROCESS_TIMEOUT_S = 1800
 def test_train_config_composes_with_every_group():
     cfg = compose("train", ["model=pyramid4", "loss=photometric"])
     assert set(cfg) >= {"data", "model", "loss", "optimizer", "trainer", "callbacks", "logger", "paths"}
-    assert cfg.optimizer.lr == 2e-4 and list(cfg.optimizer.betas) == [0.9, 0.999]
-    assert list(cfg.scheduler.milestones) == [5, 10, 15, 20] and cfg.trainer.max_epochs == 25
+    # experiment=default, the laptop recipe: Adam at 1e-3 with a two-epoch ramp, cosine over 16 epochs
+    assert cfg.optimizer.lr == 1e-3 and list(cfg.optimizer.betas) == [0.9, 0.999] and cfg.optimizer.warmup_pairs == 2048
+    assert cfg.scheduler.T_max == cfg.trainer.max_epochs == 16 and cfg.data.num_pairs.train == 1024
     assert cfg.data.batch_size == 16 and cfg.bidirectional
+    paper = compose("train", ["experiment=paper/table3_row4_selfsup"])  # the paper's protocol, as published
+    assert paper.optimizer.lr == 2e-4 and paper.optimizer.warmup_pairs == 0 and paper.data.num_pairs is None
+    assert list(paper.scheduler.milestones) == [5, 10, 15, 20] and paper.trainer.max_epochs == 25
+    assert paper.model.name == "table2_row4" and paper.loss.levels == 1 and paper.data.batch_size == 16
 
 
 CASES = [(m, "tilt") if m.startswith("table4") else (m, loss)

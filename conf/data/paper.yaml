@@ -6,3 +6,5 @@ defaults:
 root: ${paths.data_dir}/paper
 generate: paper
 num_workers: 4
+num_pairs: null          # the preset's split sizes (data/quick.yaml sets the default data's)
+cache: none              # 82,172 training pairs are 11.8 GB in memory: data.cache=device where it fits

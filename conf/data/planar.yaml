@@ -6,3 +6,6 @@ defaults:
 root: ???
 format: posenet_planar
 generate: null
+num_pairs: null          # the preset's split sizes (data/quick.yaml sets the default data's)
+cache: none              # loader workers read storage (data.cache=device holds every split in memory)
+num_workers: 1

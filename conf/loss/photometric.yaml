@@ -1,5 +1,13 @@
-# Self-supervised: mean Charbonnier of the photometric error over valid pixels, weighted over the blocks.
+# Self-supervised, coarse to fine: the paper's Charbonnier of the photometric error over valid pixels, summed over
+# the levels of a Gaussian pyramid of both images, so the loss keeps falling towards the truth from as far as the
+# motion reaches (README, "Self-supervised training"). loss=photometric_paper is the paper's exact form.
 _target_: posenet_lab.losses.PhotometricLoss
 weights: multistage   # multistage: [0.3, 0.7], [0.2, 0.3, 0.5], [0.1, 0.2, 0.3, 0.4]; endpoint: last block; or a list
 alpha: 0.5
 epsilon: 1.0e-9
+levels: 4             # 1, 1/2, 1/4, 1/8 of full resolution (1: the paper's loss)
+level_weights: null   # one per level, full resolution first; null: 1 each
+data_term: charbonnier  # or census (SMURF's soft census transform, census_patch x census_patch)
+census_patch: 7
+normalize: none      # none | zero: each pair's loss over its loss before the cascade (contrast-free)
+pyramid: mean        # mean: 2 x 2 means per level; gaussian: kornia's 5 x 5 binomial pyramid (25x the time)

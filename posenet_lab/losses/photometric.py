@@ -1,8 +1,28 @@
-"""Self-supervised photometric loss: image 2 warped by the predicted translation against image 1."""
+"""Self-supervised photometric losses: image 2 warped by the predicted translation against image 1.
+
+Two forms share one class, :class:`PhotometricLoss`:
+
+* the paper's (``loss=photometric_paper``, the loss of every ``experiment=paper/*`` row): the mean Charbonnier of
+  ``img2_warped - img1`` over the valid pixels, at full resolution;
+* coarse to fine (``loss=photometric``): the same error on every level of a Gaussian pyramid of both images
+  (``kornia.geometry.transform.build_pyramid``), summed over the levels. A level ``l`` blurs and halves ``l``
+  times, so its error still falls when the warp is ``2**l`` times further off: the basin of the loss is as wide
+  as the motion, where the full-resolution error of a fine texture is flat a few pixels away from the truth (the
+  plateau around the zero prediction that ``python -m benchmarks.photometric_landscape`` measures). Unsupervised
+  optical flow trains the same way (UnFlow, ARFlow, SMURF). Optionally the data term is a soft census transform
+  (SMURF's), which compares the order of a pixel's neighbours rather than their grey levels.
+
+Every level is computed from image 2 warped once at full resolution (the network's own warp): for the nearly
+translational warps of a downward camera, blurring after the warp is blurring before it. A pixel of a coarse level
+counts where every full-resolution pixel under its blur kernel sampled inside image 2.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
+import torch.nn.functional as F
 from torch import Tensor
 
 from posenet_lab.models import CascadeOutput
@@ -10,30 +30,222 @@ from posenet_lab.models import CascadeOutput
 from .base import Loss, TrainingBatch
 from .charbonnier import ALPHA, EPSILON, charbonnier
 
+DATA_TERMS = ("charbonnier", "census")
+NORMALIZE = ("none", "zero")
+PYRAMIDS = ("mean", "gaussian")
+# A coarse pixel counts where its pooled validity is 1 up to rounding: every pixel under its kernels was valid.
+_VALID_LEVEL = 1.0 - 1e-4
+
 
 def photometric_loss(
     img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha: float = ALPHA, epsilon: float = EPSILON
 ) -> Tensor:
-    """Mean Charbonnier of ``img2_warped - img1`` over the valid pixels of the batch (a scalar).
+    """Mean Charbonnier of ``img2_warped - img1`` over the valid pixels of the batch (a scalar; the paper's loss).
 
     Args:
         img1, img2_warped: ``(B, 1, H, W)`` in [0, 1].
         valid: ``(B, 1, H, W)``, 1 where the warp sampled inside image 2.
+
+    Example:
+        >>> img = torch.rand(2, 1, 8, 8)
+        >>> float(photometric_loss(img, img, torch.ones_like(img))) < 1e-8
+        True
     """
     penalty = charbonnier(img2_warped - img1, alpha, epsilon)
     # A dot product sums the masked penalty in one pass, without materialising penalty * valid.
     return torch.dot(penalty.flatten(), valid.flatten().to(penalty.dtype)) / valid.sum().clamp_min(1.0)
 
 
+def image_pyramid(image: Tensor, levels: int, kind: str = "mean") -> list[Tensor]:
+    """``levels`` images, the first ``image (B, C, H, W)`` itself, each next one halved: by the mean of each 2 x 2
+    block (``mean``), or blurred with the 5 x 5 binomial kernel first (``gaussian``,
+    ``kornia.geometry.transform.build_pyramid``: 25x the time, 235 against 9 ms forward and backward for 32 images
+    of 224 x 320 on 2 CPU cores).
+
+    Example:
+        >>> [tuple(level.shape[-2:]) for level in image_pyramid(torch.rand(1, 1, 32, 48), 3)]
+        [(32, 48), (16, 24), (8, 12)]
+    """
+    if kind not in PYRAMIDS:
+        raise ValueError(f"loss.pyramid={kind!r} is unknown; expected one of {PYRAMIDS}")
+    if kind == "gaussian":
+        from kornia.geometry.transform import build_pyramid
+
+        return build_pyramid(image, levels)
+    out = [image]
+    for _ in range(levels - 1):
+        out.append(F.avg_pool2d(out[-1], 2))
+    return out
+
+
+def valid_pyramid(valid: Tensor, levels: int, kind: str = "mean") -> list[Tensor]:
+    """The validity mask at each pyramid level: 1 where every full-resolution pixel under the level's kernels was
+    valid, else 0. ``valid (B, 1, H, W)``."""
+    return [(level >= _VALID_LEVEL).to(valid.dtype) for level in image_pyramid(valid.float(), levels, kind)]
+
+
+def soft_census(image: Tensor, patch: int = 7) -> Tensor:
+    """SMURF's soft census transform ``(B, patch**2, H, W)`` of ``image (B, 1, H, W)`` in [0, 1]: for each
+    neighbour ``d = (neighbour - centre) * 255``, ``d / sqrt(0.81 + d**2)`` (about the sign of ``d``, smooth).
+
+    Example:
+        >>> soft_census(torch.rand(1, 1, 10, 12), patch=3).shape
+        torch.Size([1, 9, 10, 12])
+    """
+    neighbours = F.unfold(F.pad(image, [patch // 2] * 4, mode="replicate"), patch)
+    neighbours = neighbours.view(image.shape[0], patch * patch, *image.shape[-2:])
+    d = (neighbours - image) * 255.0
+    return d * torch.rsqrt(0.81 + d * d)
+
+
+def census_distance(census1: Tensor, census2: Tensor) -> Tensor:
+    """The soft Hamming distance ``(B, 1, H, W)`` of two census transforms: ``sum d**2 / (0.1 + d**2)`` over the
+    neighbours, divided by their number (so it lies in [0, 1))."""
+    d2 = (census1 - census2).square()
+    return (d2 / (0.1 + d2)).mean(dim=1, keepdim=True)
+
+
+def masked_mean(error: Tensor, valid: Tensor, per_pair: bool = False) -> Tensor:
+    """Mean of ``error (B, 1, h, w)`` over ``valid``: over the batch's valid pixels (a scalar), or, with
+    ``per_pair``, over each pair's own (``(B,)``)."""
+    if per_pair:
+        return (error * valid).flatten(1).sum(1) / valid.flatten(1).sum(1).clamp_min(1.0)
+    return torch.dot(error.flatten(), valid.flatten().to(error.dtype)) / valid.sum().clamp_min(1.0)
+
+
+def pyramid_photometric_loss(
+    img1_levels: Sequence[Tensor], img2_warped: Tensor, valid: Tensor, level_weights: Sequence[float],
+    data_term: str = "charbonnier", alpha: float = ALPHA, epsilon: float = EPSILON, census_patch: int = 7,
+    per_pair: bool = False, pyramid: str = "mean",
+) -> Tensor:
+    """The photometric error summed over the levels of a Gaussian pyramid, ``sum_l w_l * mean_l``.
+
+    Args:
+        img1_levels: :func:`gaussian_pyramid` of image 1 (as many levels as ``level_weights``).
+        img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
+        level_weights: one weight per level, full resolution first.
+        data_term: ``charbonnier`` (of the grey-level difference) or ``census`` (soft census distance).
+        per_pair: ``(B,)`` each pair's loss instead of the batch's (diagnostics).
+
+    Example:
+        >>> img1, img2 = torch.rand(2, 1, 1, 32, 32)
+        >>> levels = image_pyramid(img1, 3)
+        >>> same = pyramid_photometric_loss(levels, img1, torch.ones_like(img1), [1, 1, 1])
+        >>> other = pyramid_photometric_loss(levels, img2, torch.ones_like(img1), [1, 1, 1])
+        >>> bool(same < 1e-6 < other)
+        True
+    """
+    if data_term not in DATA_TERMS:
+        raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
+    count = len(level_weights)
+    warped_levels = image_pyramid(img2_warped, count, pyramid) if count > 1 else [img2_warped]
+    valid_levels = valid_pyramid(valid, count, pyramid) if count > 1 else [valid]
+    total = None
+    for weight, a, b, v in zip(level_weights, img1_levels, warped_levels, valid_levels):
+        if not weight:
+            continue
+        if data_term == "census":
+            error = census_distance(soft_census(a, census_patch), soft_census(b, census_patch))
+        else:
+            error = charbonnier(b - a, alpha, epsilon)
+        term = float(weight) * masked_mean(error, v, per_pair)
+        total = term if total is None else total + term
+    return total
+
+
 class PhotometricLoss(Loss):
-    """Self-supervised: mean Charbonnier of image 2 warped by each stage's translation against image 1, over the
-    valid pixels (the paper's photometric loss; no labels are read)."""
+    """Self-supervised: the photometric error of image 2 warped by each stage's translation against image 1, over
+    the valid pixels, weighted over the blocks (no labels are read).
+
+    Args:
+        weights, alpha, epsilon: as :class:`~posenet_lab.losses.Loss`.
+        levels: Gaussian pyramid levels the error is measured on (1: full resolution only, the paper's loss).
+        level_weights: one weight per level, full resolution first (``null``: 1 for every level).
+        data_term: ``charbonnier`` (the paper's, of grey levels) or ``census`` (SMURF's soft census).
+        census_patch: the census transform's odd window.
+        normalize: ``none`` (the paper's mean over the batch's pixels) or ``zero``: each pair's loss divided by its
+            loss before the cascade (image 2 derotated, no translation; not differentiated), then averaged over the
+            pairs, so that a low-contrast floor pulls the network as hard as a high-contrast one. The minimum stays
+            at the truth; the value is the share of the unaligned error left.
+        pyramid: ``mean`` (2 x 2 means) or ``gaussian`` (kornia's 5 x 5 binomial pyramid, slower): see
+            :func:`image_pyramid`.
+
+    Example:
+        >>> loss = PhotometricLoss(levels=4)      # conf/loss/photometric.yaml
+        >>> loss.level_weights
+        [1.0, 1.0, 1.0, 1.0]
+    """
 
     name = "photometric"
     trains = "t"
     needs_warps = True
 
+    def __init__(self, weights: str | Sequence[float] = "multistage", alpha: float = ALPHA,
+                 epsilon: float = EPSILON, levels: int = 1, level_weights: Sequence[float] | None = None,
+                 data_term: str = "charbonnier", census_patch: int = 7, normalize: str = "none",
+                 pyramid: str = "mean") -> None:
+        super().__init__(weights=weights, alpha=alpha, epsilon=epsilon)
+        if int(levels) < 1 or int(levels) > 6:
+            raise ValueError(f"loss.levels={levels} must be between 1 (full resolution) and 6")
+        self.levels = int(levels)
+        self.level_weights = [1.0] * self.levels if level_weights is None else [float(w) for w in level_weights]
+        if len(self.level_weights) != self.levels or min(self.level_weights) < 0 or not any(self.level_weights):
+            raise ValueError(f"loss.level_weights={list(self.level_weights)} must give {self.levels} non-negative "
+                             "weights (one per loss.levels), not all 0")
+        if data_term not in DATA_TERMS:
+            raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
+        self.data_term = data_term
+        if int(census_patch) < 3 or int(census_patch) % 2 == 0:
+            raise ValueError(f"loss.census_patch={census_patch} must be an odd number of at least 3")
+        self.census_patch = int(census_patch)
+        if normalize not in NORMALIZE:
+            raise ValueError(f"loss.normalize={normalize!r} is unknown; expected one of {NORMALIZE}")
+        self.normalize = normalize
+        if pyramid not in PYRAMIDS:
+            raise ValueError(f"loss.pyramid={pyramid!r} is unknown; expected one of {PYRAMIDS}")
+        self.pyramid = pyramid
+
+    @staticmethod
+    def name_of(cfg) -> str:
+        """``photometric_paper`` for a config of the paper's form (runs from before the pyramid included: they have
+        no ``levels``), else ``photometric``."""
+        try:
+            form = PhotometricLoss(**{k: v for k, v in dict(cfg).items() if k != "_target_"})
+        except (TypeError, ValueError):
+            return "photometric"
+        return "photometric_paper" if form.is_paper_form else "photometric"
+
+    @property
+    def is_paper_form(self) -> bool:
+        """The paper's exact loss: full resolution only, Charbonnier of grey levels."""
+        return (self.levels == 1 and self.data_term == "charbonnier" and self.level_weights == [1.0]
+                and self.normalize == "none")
+
+    def pair_losses(self, img1: Tensor, img2_warped: Tensor, valid: Tensor, per_pair: bool = False,
+                    img1_levels: Sequence[Tensor] | None = None) -> Tensor:
+        """The loss of one warp of image 2 (a scalar, or ``(B,)`` with ``per_pair``)."""
+        if self.is_paper_form and not per_pair:
+            return photometric_loss(img1, img2_warped, valid, self.alpha, self.epsilon)
+        if img1_levels is None:
+            img1_levels = self.image1_levels(img1)
+        return pyramid_photometric_loss(img1_levels, img2_warped, valid, self.level_weights, self.data_term,
+                                        self.alpha, self.epsilon, self.census_patch, per_pair, self.pyramid)
+
+    def image1_levels(self, img1: Tensor) -> list[Tensor]:
+        return image_pyramid(img1, self.levels, self.pyramid) if self.levels > 1 else [img1]
+
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
         # out.img2_warped[0] is image 2 before the first block (derotated): no block's prediction is in it.
-        return [photometric_loss(batch.img1, w, v, self.alpha, self.epsilon)
+        img1_levels = None if self.is_paper_form else self.image1_levels(batch.img1)
+        if self.normalize == "none":
+            return [self.pair_losses(batch.img1, w, v, img1_levels=img1_levels)
+                    for w, v in zip(out.img2_warped[1:], out.valid[1:])]
+        with torch.no_grad():
+            reference = self.pair_losses(batch.img1, out.img2_warped[0], out.valid[0], True, img1_levels)
+        scale = reference.clamp_min(1e-6).reciprocal()
+        return [(self.pair_losses(batch.img1, w, v, True, img1_levels) * scale).mean()
                 for w, v in zip(out.img2_warped[1:], out.valid[1:])]
+
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(weights={self.weights!r}, levels={self.levels}, "
+                f"level_weights={self.level_weights}, data_term={self.data_term!r}, normalize={self.normalize!r})")

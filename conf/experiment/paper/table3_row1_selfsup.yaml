@@ -4,7 +4,7 @@
 defaults:
   - override /data: paper
   - override /model: table1_row6
-  - override /loss: photometric
+  - override /loss: photometric_paper
 
 tags: [paper, table3_row1_selfsup]
 data:

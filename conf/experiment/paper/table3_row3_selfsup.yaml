@@ -4,7 +4,7 @@
 defaults:
   - override /data: paper
   - override /model: table2_row3
-  - override /loss: photometric
+  - override /loss: photometric_paper
 
 tags: [paper, table3_row3_selfsup]
 data:

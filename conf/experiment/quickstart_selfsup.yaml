@@ -1,0 +1,9 @@
+# @package _global_
+# The quickstart without labels: its data, network and minutes, trained with the coarse-to-fine photometric loss
+# (loss=photometric). The same as `experiment=quickstart loss=photometric`; the numbers are in the README,
+# "Self-supervised training".
+defaults:
+  - quickstart
+  - override /loss: photometric
+
+tags: [quickstart, selfsup]

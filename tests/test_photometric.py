@@ -1,0 +1,150 @@
+"""The self-supervised losses: the paper's form kept exactly, the coarse-to-fine pyramid, census, normalisation,
+their settings' errors, and the landscape diagnostic."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from posenet_lab.configs import compose
+from posenet_lab.data import PairDataset
+from posenet_lab.geometry import homo8_translation
+from posenet_lab.losses import PhotometricLoss, TrainingBatch, photometric_loss
+from posenet_lab.losses.photometric import census_distance, image_pyramid, soft_census, valid_pyramid
+from posenet_lab.models import CascadeOutput
+from posenet_lab.runs import loss_name
+
+
+def pairs(root, count=4):
+    data = PairDataset(root / "val")
+    items = [data[i] for i in range(count)]
+    return (torch.stack([s[k] for s in items]) for k in ("img1", "img2", "homo8"))
+
+
+def warp(img2, homo8, t):
+    from benchmarks.photometric_landscape import warp_with
+    from posenet_lab.geometry import Intrinsics
+
+    K = Intrinsics(width=320, height=224, fx=159.5, fy=159.5, cx=159.5, cy=111.5).matrix(torch.float32)
+    return warp_with(img2, homo8, t, K)
+
+
+def test_the_paper_config_is_the_paper_loss_to_the_bit():
+    loss = instantiate(compose("train", ["loss=photometric_paper"]).loss)
+    assert loss.is_paper_form and loss_name(compose("train", ["loss=photometric_paper"]).loss) == "photometric_paper"
+    torch.manual_seed(0)
+    img1, img2 = torch.rand(2, 3, 1, 16, 24)
+    valid = (torch.rand(3, 1, 16, 24) > 0.2).float()
+    out = CascadeOutput(t_cam2=[torch.zeros(3, 3)] * 2, img2_warped=[img2, img2 * 0.9, img2 * 1.1],
+                        valid=[valid] * 3)
+    batch = TrainingBatch(img1, img2, torch.zeros(3, 8), torch.zeros(3, 8))
+    stages = loss.stage_losses(batch, out)
+    assert [s.item() for s in stages] == [photometric_loss(img1, w, valid).item() for w in (img2 * 0.9, img2 * 1.1)]
+
+
+def test_every_paper_self_supervised_row_keeps_the_paper_loss():
+    for row in range(1, 5):
+        cfg = compose("train", [f"experiment=paper/table3_row{row}_selfsup"])
+        assert loss_name(cfg.loss) == "photometric_paper", row
+    assert loss_name(compose("train", ["experiment=gpu_paper/table3_row4_selfsup"]).loss) == "photometric_paper"
+
+
+def test_runs_from_before_the_pyramid_read_as_the_paper_loss():
+    old = OmegaConf.create({"_target_": "posenet_lab.losses.PhotometricLoss", "weights": "multistage", "alpha": 0.5,
+                            "epsilon": 1e-9})
+    assert loss_name(old) == "photometric_paper"
+    assert loss_name(compose("train", []).loss) == "photometric"  # the default: coarse to fine
+
+
+def test_pyramid_levels_halve_and_a_coarse_pixel_is_valid_only_where_all_its_pixels_are():
+    levels = image_pyramid(torch.rand(2, 1, 32, 48), 4)
+    assert [tuple(level.shape[-2:]) for level in levels] == [(32, 48), (16, 24), (8, 12), (4, 6)]
+    valid = torch.ones(1, 1, 32, 48)
+    valid[0, 0, 5, 7] = 0.0
+    masks = valid_pyramid(valid, 4)
+    assert masks[1][0, 0, 2, 3] == 0 and masks[1].sum() == 16 * 24 - 1
+    assert masks[3][0, 0, 0, 0] == 0 and masks[3].sum() == 4 * 6 - 1
+    gaussian = valid_pyramid(valid, 3, "gaussian")  # kornia's 5 x 5 kernels reach further
+    assert gaussian[1].sum() < masks[1].sum()
+
+
+@pytest.mark.parametrize("overrides", [[], ["loss.data_term=census"], ["loss.normalize=zero"],
+                                       ["loss.pyramid=gaussian", "loss.levels=3"]])
+def test_the_loss_is_lowest_at_the_truth_and_falls_towards_it_from_zero(tiny_data, overrides):
+    """Census compares 7 x 7 neighbourhoods: it saturates a few pixels from the truth, so only its minimum is
+    asserted; the Charbonnier forms fall all the way from zero."""
+    loss = instantiate(compose("train", ["loss=photometric", *overrides]).loss)
+    img1, img2, homo8 = pairs(tiny_data)
+    t_true = homo8_translation(homo8)
+
+    def value(t):
+        return loss.pair_losses(img1, *warp(img2, homo8, t), per_pair=True)
+
+    at_truth, half_way, at_zero = value(t_true), value(0.5 * t_true), value(0 * t_true)
+    assert torch.all(at_truth < half_way) and torch.all(at_truth < at_zero)
+    if "loss.data_term=census" not in overrides:
+        assert torch.all(half_way < at_zero)
+    for axis in range(3):
+        for sign in (-1, 1):
+            offset = torch.zeros(3)
+            offset[axis] = sign * 0.02  # about 3 px at the image centre
+            assert torch.all(at_truth < value(t_true + offset)), (axis, sign)
+
+
+def test_normalised_loss_is_one_before_the_cascade_and_below_it_at_the_truth(tiny_data):
+    loss = instantiate(compose("train", ["loss=photometric", "loss.normalize=zero"]).loss)
+    img1, img2, homo8 = pairs(tiny_data)
+    before = warp(img2, homo8, torch.zeros(4, 3))
+    truth = warp(img2, homo8, homo8_translation(homo8))
+    out = CascadeOutput(t_cam2=[torch.zeros(4, 3)] * 2, img2_warped=[before[0], before[0], truth[0]],
+                        valid=[before[1], before[1], truth[1]])
+    first, second = loss.stage_losses(TrainingBatch(img1, img2, homo8, homo8), out)
+    assert first.item() == pytest.approx(1.0, abs=1e-6) and second.item() < 0.5
+
+
+def test_census_is_zero_for_the_same_image_and_blind_to_brightness():
+    image = torch.rand(1, 1, 12, 16)
+    census = soft_census(image, 5)
+    assert census.shape == (1, 25, 12, 16)
+    assert census_distance(census, census).abs().max() == 0
+    brighter = soft_census((image * 0.8 + 0.1), 5)
+    flipped = soft_census(image.flip(-1), 5)
+    assert census_distance(census, brighter).mean() < 0.05 < census_distance(census, flipped).mean()
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("loss.levels=0", "loss.levels=0 must be between 1"),
+    ("loss.level_weights=[1,1]", r"loss.level_weights=\[1.0, 1.0\] must give 4"),
+    ("loss.data_term=ssd", "loss.data_term='ssd' is unknown"),
+    ("loss.normalize=batch", "loss.normalize='batch' is unknown"),
+    ("loss.pyramid=laplace", "loss.pyramid='laplace' is unknown"),
+    ("loss.census_patch=4", "loss.census_patch=4 must be an odd number"),
+])
+def test_bad_settings_name_themselves_before_any_work(tmp_path, setting, message):
+    from posenet_lab.configs import ConfigError
+    from posenet_lab.train import train
+
+    from .helpers import make_cfg, short
+
+    with pytest.raises(ValueError, match=message):
+        PhotometricLoss(**{k: v for k, v in compose("train", ["loss=photometric", setting]).loss.items()
+                           if k != "_target_"})
+    with pytest.raises(ConfigError, match=message):
+        train(make_cfg(tmp_path, tmp_path / "never", "loss=photometric", setting, *short()))
+    assert not (tmp_path / "never").exists()
+
+
+def test_the_landscape_diagnostic_finds_the_truth_and_a_descent_towards_it(tiny_data, tmp_path):
+    from benchmarks import photometric_landscape
+
+    summaries = photometric_landscape.main(["--data", str(tiny_data / "val"), "--pairs", "8", "--batch", "8",
+                                            "--json", str(tmp_path / "l.json"), "--plot", str(tmp_path / "l.png")])
+    for name in ("photometric_paper", "photometric"):
+        every = summaries[name]["all"]
+        assert every["pairs"] == 8 and every["ray_minimum_at_truth"] >= 7 / 8
+        assert every["descent_cosine_at_zero"] > 0.3 and every["not_at_truth"] <= 1 / 8
+    # the coarse levels make the loss fall as steeply at zero as near the truth, or more so than the paper's
+    assert summaries["photometric"]["all"]["slope_ratio"] > summaries["photometric_paper"]["all"]["slope_ratio"]
+    assert (tmp_path / "l.png").stat().st_size > 1000 and (tmp_path / "l.json").exists()
