@@ -148,3 +148,55 @@ def test_the_landscape_diagnostic_finds_the_truth_and_a_descent_towards_it(tiny_
     # the coarse levels make the loss fall as steeply at zero as near the truth, or more so than the paper's
     assert summaries["photometric"]["all"]["slope_ratio"] > summaries["photometric_paper"]["all"]["slope_ratio"]
     assert (tmp_path / "l.png").stat().st_size > 1000 and (tmp_path / "l.json").exists()
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The README's self-supervised commands, exactly as printed (minutes each on 2 cores: slow)
+
+def _run(command: str, timeout_s: int) -> str:
+    import shlex
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    argv = shlex.split(command)
+    assert argv[0] == "python"
+    repo = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, *argv[1:]], cwd=repo, capture_output=True, text=True, timeout=timeout_s)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout + out.stderr
+
+
+@pytest.mark.slow
+def test_the_design_card_command_learns_without_labels():
+    import json
+    import re
+    from pathlib import Path
+
+    log = _run("python -m posenet_lab.train model=pyramid4 loss=photometric", 3600)
+    run_dir = Path(re.findall(r"RUN_DIR (\S+)", log)[-1])
+    metrics = json.loads((run_dir / "metrics.json").read_text())["metrics"]
+    assert metrics["val/epe"] < 0.6 * metrics["val/zero_epe"] and metrics["test/epe"] < metrics["test/zero_epe"]
+
+
+@pytest.mark.slow
+def test_the_landscape_command_runs_as_printed():
+    log = _run("python -m benchmarks.photometric_landscape", 1800)
+    assert "== loss photometric_paper" in log and "== loss photometric " in log
+
+
+def test_the_shipped_self_supervised_network_predicts_held_out_pairs(tmp_path, tiny_data):
+    from posenet_lab import runs
+    from posenet_lab.geometry import without_prior
+
+    net, _ = runs.load_network(runs.materialise_pretrained("cpu_selfsup", into=tmp_path))
+    assert net.name == "pyramid4"
+    data = PairDataset(tiny_data / "test")  # the quick preset's test stream: pairs its training never read
+    items = [data[i] for i in range(len(data))]
+    img1, img2, homo8 = (torch.stack([s[k] for s in items]) for k in ("img1", "img2", "homo8"))
+    with torch.no_grad():
+        t = net(img1, img2, without_prior(homo8))
+    t_true = homo8_translation(homo8)
+    rmse, zero = ((t - t_true).square().mean(0).sqrt().mean()), t_true.square().mean(0).sqrt().mean()
+    assert rmse < 0.5 * zero
+    assert loss_name(OmegaConf.load(runs.PRETRAINED_DIR / "cpu_selfsup" / "config.yaml").loss) == "photometric"
