@@ -2,7 +2,8 @@
 
 Trains a fresh network on one fixed batch of training pairs (both directions, as training does) with the
 configured loss, optimizer and warm-up, and prints the batch's end-point error every ``--every`` steps next to the
-zero-translation prediction's, measured on the same batch. A loss that cannot bring its own batch well below
+zero-translation prediction's, measured on the same batch, with how far each block's translation moves the image
+centre (pixels) and the norm of the gradient over each block's weights. A loss that cannot bring its own batch well below
 zero will not train a network; one that sends the error up by orders of magnitude diverges (a first Adam step
 too large for a narrow basin, for example: try ``optimizer.warmup_steps``). Minutes on 2 cores, no data written.
 
@@ -66,21 +67,33 @@ def main(argv: list[str] | None = None) -> dict:
     for step in range(args.steps + 1):
         out = net.cascade(batch.img1, batch.img2, batch.pose_input, return_warps=loss.needs_warps)
         value = loss(batch, out).total
-        if step % args.every == 0 or step == args.steps:
+        due = step % args.every == 0 or step == args.steps
+        if due:
             with torch.no_grad():
                 epe = float((out.final("t") - truth).norm(dim=1).mean()) if loss.trains == "t" else float("nan")
-            history.append({"step": step, "loss": value.item(), "epe": epe})
-            print(f"step {step:4d}  loss {value.item():.4f}  EPE {epe:.4f}  (zero prediction {zero_epe:.4f})",
-                  flush=True)
+                # how far each block's translation moves the image centre, in pixels (x and y at fx)
+                moved_px = [float(t[:, :2].norm(dim=1).mean() * net.K[0, 0]) for t in out.t_cam2]
+            history.append({"step": step, "loss": value.item(), "epe": epe, "block_t_px": moved_px})
+            print(f"step {step:4d}  loss {value.item():.4f}  EPE {epe:.4f}  (zero prediction {zero_epe:.4f})  "
+                  f"|t| per block {' '.join(f'{px:.1f}' for px in moved_px)} px", end="", flush=True)
         if step == args.steps:
+            print()
             break
 
-        def closure(value=value):
+        def closure(value=value, due=due):
             optimizer.zero_grad()
             value.backward()
+            if due:  # the gradient's norm over each block's weights
+                norms = [float(torch.linalg.vector_norm(torch.cat([p.grad.flatten() for p in block.parameters()
+                                                                   if p.grad is not None])))
+                         for block in net.blocks]
+                history[-1]["block_grad_norm"] = norms
+                print(f"  grad per block {' '.join(f'{g:.2e}' for g in norms)}", flush=True)
             return value
 
-        module.trainer = SimpleNamespace(global_step=step)  # the module's own step, warm-up included
+        # the module's own step, warm-up included (in pairs: one batch of --pairs pairs a step)
+        module.trainer = SimpleNamespace(global_step=step, datamodule=SimpleNamespace(batch_size=args.pairs),
+                                         world_size=1, accumulate_grad_batches=1)
         module.optimizer_step(0, step, optimizer, closure)
     result = {"overrides": args.overrides, "pairs": args.pairs, "samples": int(truth.shape[0]),
               "zero_epe": zero_epe, "history": history}

@@ -547,5 +547,8 @@ def test_overfit_tool_trains_the_configured_loss_on_one_batch(tiny_data, tmp_pat
     assert [h["step"] for h in result["history"]] == [0, 1, 2] and result["samples"] == 4  # both directions
     assert all(h["loss"] > 0 and h["epe"] > 0 for h in result["history"]) and result["zero_epe"] > 0
     assert result["history"][1]["epe"] != result["history"][0]["epe"]  # the optimizer stepped
+    first, last = result["history"][0], result["history"][-1]
+    assert len(first["block_t_px"]) == len(first["block_grad_norm"]) == 4  # table1_row8: four blocks
+    assert all(g > 0 for g in first["block_grad_norm"]) and "block_grad_norm" not in last  # no step after the last
     with pytest.raises(SystemExit, match="--data .* is not a native data set"):
         overfit(["--data", str(tmp_path / "nothing")])

@@ -6,3 +6,6 @@ alpha: 0.5
 epsilon: 1.0e-9
 levels: 1
 data_term: charbonnier
+out_of_view: ignore   # the paper's: a pixel sampled outside image 2 leaves the mean
+normalize: none
+pyramid: mean

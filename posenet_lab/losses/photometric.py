@@ -33,6 +33,7 @@ from .charbonnier import ALPHA, EPSILON, charbonnier
 DATA_TERMS = ("charbonnier", "census")
 NORMALIZE = ("none", "zero")
 PYRAMIDS = ("mean", "gaussian")
+OUT_OF_VIEW = ("ignore", "before")
 # A coarse pixel counts where its pooled validity is 1 up to rounding: every pixel under its kernels was valid.
 _VALID_LEVEL = 1.0 - 1e-4
 
@@ -113,19 +114,62 @@ def masked_mean(error: Tensor, valid: Tensor, per_pair: bool = False) -> Tensor:
     return torch.dot(error.flatten(), valid.flatten().to(error.dtype)) / valid.sum().clamp_min(1.0)
 
 
+def level_errors(
+    img1_levels: Sequence[Tensor], img2_warped: Tensor, valid: Tensor, data_term: str = "charbonnier",
+    alpha: float = ALPHA, epsilon: float = EPSILON, census_patch: int = 7, pyramid: str = "mean",
+) -> list[tuple[Tensor, Tensor]]:
+    """Per pyramid level, the per-pixel error ``(B, 1, h, w)`` of image 2 warped against image 1, and its validity.
+
+    Args:
+        img1_levels: :func:`image_pyramid` of image 1 (of the kind ``pyramid``): as many levels as wanted.
+        img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
+        data_term: ``charbonnier`` (of the grey-level difference) or ``census`` (soft census distance).
+    """
+    if data_term not in DATA_TERMS:
+        raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
+    count = len(img1_levels)
+    warped_levels = image_pyramid(img2_warped, count, pyramid) if count > 1 else [img2_warped]
+    valid_levels = valid_pyramid(valid, count, pyramid) if count > 1 else [valid]
+    out = []
+    for a, b, v in zip(img1_levels, warped_levels, valid_levels):
+        if data_term == "census":
+            error = census_distance(soft_census(a, census_patch), soft_census(b, census_patch))
+        else:
+            error = charbonnier(b - a, alpha, epsilon)
+        out.append((error, v))
+    return out
+
+
+def reduce_levels(errors: Sequence[tuple[Tensor, Tensor]], level_weights: Sequence[float], per_pair: bool = False,
+                  before: Sequence[tuple[Tensor, Tensor]] | None = None) -> Tensor:
+    """``sum_l w_l * mean_l`` of :func:`level_errors`.
+
+    ``before``: the same levels' errors before the cascade (image 2 derotated). A pixel this warp sampled outside
+    image 2 then keeps its error from before, and each mean runs over the pixels valid before or now; without it a
+    pixel out of view leaves the mean, so that a warp which pushes a high-error pair out of view lowers the loss
+    (and a warp with nothing in view scores 0).
+    """
+    total = None
+    for level, (weight, (error, valid)) in enumerate(zip(level_weights, errors)):
+        if not weight:
+            continue
+        if before is None:
+            term = masked_mean(error, valid, per_pair)
+        else:
+            error0, valid0 = before[level]
+            combined = error * valid + error0.detach() * valid0 * (1 - valid)
+            term = masked_mean(combined, torch.maximum(valid, valid0), per_pair)
+        total = float(weight) * term if total is None else total + float(weight) * term
+    return total
+
+
 def pyramid_photometric_loss(
     img1_levels: Sequence[Tensor], img2_warped: Tensor, valid: Tensor, level_weights: Sequence[float],
     data_term: str = "charbonnier", alpha: float = ALPHA, epsilon: float = EPSILON, census_patch: int = 7,
-    per_pair: bool = False, pyramid: str = "mean",
+    per_pair: bool = False, pyramid: str = "mean", before: Sequence[tuple[Tensor, Tensor]] | None = None,
 ) -> Tensor:
-    """The photometric error summed over the levels of a Gaussian pyramid, ``sum_l w_l * mean_l``.
-
-    Args:
-        img1_levels: :func:`gaussian_pyramid` of image 1 (as many levels as ``level_weights``).
-        img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
-        level_weights: one weight per level, full resolution first.
-        data_term: ``charbonnier`` (of the grey-level difference) or ``census`` (soft census distance).
-        per_pair: ``(B,)`` each pair's loss instead of the batch's (diagnostics).
+    """The photometric error summed over the levels of an image pyramid, ``sum_l w_l * mean_l``: :func:`level_errors`
+    reduced by :func:`reduce_levels`; ``per_pair``: ``(B,)`` each pair's loss instead of the batch's (diagnostics).
 
     Example:
         >>> img1, img2 = torch.rand(2, 1, 1, 32, 32)
@@ -135,22 +179,9 @@ def pyramid_photometric_loss(
         >>> bool(same < 1e-6 < other)
         True
     """
-    if data_term not in DATA_TERMS:
-        raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
-    count = len(level_weights)
-    warped_levels = image_pyramid(img2_warped, count, pyramid) if count > 1 else [img2_warped]
-    valid_levels = valid_pyramid(valid, count, pyramid) if count > 1 else [valid]
-    total = None
-    for weight, a, b, v in zip(level_weights, img1_levels, warped_levels, valid_levels):
-        if not weight:
-            continue
-        if data_term == "census":
-            error = census_distance(soft_census(a, census_patch), soft_census(b, census_patch))
-        else:
-            error = charbonnier(b - a, alpha, epsilon)
-        term = float(weight) * masked_mean(error, v, per_pair)
-        total = term if total is None else total + term
-    return total
+    errors = level_errors(img1_levels[:len(level_weights)], img2_warped, valid, data_term, alpha, epsilon,
+                          census_patch, pyramid)
+    return reduce_levels(errors, level_weights, per_pair, before)
 
 
 class PhotometricLoss(Loss):
@@ -169,6 +200,9 @@ class PhotometricLoss(Loss):
             at the truth; the value is the share of the unaligned error left.
         pyramid: ``mean`` (2 x 2 means) or ``gaussian`` (kornia's 5 x 5 binomial pyramid, slower): see
             :func:`image_pyramid`.
+        out_of_view: ``ignore`` (the paper's: a pixel sampled outside image 2 leaves the mean, so that pushing a
+            pair's image out of view lowers the loss, to 0 with nothing in view) or ``before``: such a pixel keeps
+            its error from before the cascade, so leaving the view never pays (as ``loss=photometric_ssim`` does).
 
     Example:
         >>> loss = PhotometricLoss(levels=4)      # conf/loss/photometric.yaml
@@ -183,7 +217,7 @@ class PhotometricLoss(Loss):
     def __init__(self, weights: str | Sequence[float] = "multistage", alpha: float = ALPHA,
                  epsilon: float = EPSILON, levels: int = 1, level_weights: Sequence[float] | None = None,
                  data_term: str = "charbonnier", census_patch: int = 7, normalize: str = "none",
-                 pyramid: str = "mean") -> None:
+                 pyramid: str = "mean", out_of_view: str = "ignore") -> None:
         super().__init__(weights=weights, alpha=alpha, epsilon=epsilon)
         if int(levels) < 1 or int(levels) > 6:
             raise ValueError(f"loss.levels={levels} must be between 1 (full resolution) and 6")
@@ -192,18 +226,14 @@ class PhotometricLoss(Loss):
         if len(self.level_weights) != self.levels or min(self.level_weights) < 0 or not any(self.level_weights):
             raise ValueError(f"loss.level_weights={list(self.level_weights)} must give {self.levels} non-negative "
                              "weights (one per loss.levels), not all 0")
-        if data_term not in DATA_TERMS:
-            raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
-        self.data_term = data_term
+        for setting, value, allowed in (("data_term", data_term, DATA_TERMS), ("normalize", normalize, NORMALIZE),
+                                        ("pyramid", pyramid, PYRAMIDS), ("out_of_view", out_of_view, OUT_OF_VIEW)):
+            if value not in allowed:
+                raise ValueError(f"loss.{setting}={value!r} is unknown; expected one of {allowed}")
+        self.data_term, self.normalize, self.pyramid, self.out_of_view = data_term, normalize, pyramid, out_of_view
         if int(census_patch) < 3 or int(census_patch) % 2 == 0:
             raise ValueError(f"loss.census_patch={census_patch} must be an odd number of at least 3")
         self.census_patch = int(census_patch)
-        if normalize not in NORMALIZE:
-            raise ValueError(f"loss.normalize={normalize!r} is unknown; expected one of {NORMALIZE}")
-        self.normalize = normalize
-        if pyramid not in PYRAMIDS:
-            raise ValueError(f"loss.pyramid={pyramid!r} is unknown; expected one of {PYRAMIDS}")
-        self.pyramid = pyramid
 
     @staticmethod
     def name_of(cfg) -> str:
@@ -217,35 +247,48 @@ class PhotometricLoss(Loss):
 
     @property
     def is_paper_form(self) -> bool:
-        """The paper's exact loss: full resolution only, Charbonnier of grey levels."""
+        """The paper's exact loss: full resolution only, Charbonnier of grey levels, out-of-view pixels ignored."""
         return (self.levels == 1 and self.data_term == "charbonnier" and self.level_weights == [1.0]
-                and self.normalize == "none")
-
-    def pair_losses(self, img1: Tensor, img2_warped: Tensor, valid: Tensor, per_pair: bool = False,
-                    img1_levels: Sequence[Tensor] | None = None) -> Tensor:
-        """The loss of one warp of image 2 (a scalar, or ``(B,)`` with ``per_pair``)."""
-        if self.is_paper_form and not per_pair:
-            return photometric_loss(img1, img2_warped, valid, self.alpha, self.epsilon)
-        if img1_levels is None:
-            img1_levels = self.image1_levels(img1)
-        return pyramid_photometric_loss(img1_levels, img2_warped, valid, self.level_weights, self.data_term,
-                                        self.alpha, self.epsilon, self.census_patch, per_pair, self.pyramid)
+                and self.normalize == "none" and self.out_of_view == "ignore")
 
     def image1_levels(self, img1: Tensor) -> list[Tensor]:
         return image_pyramid(img1, self.levels, self.pyramid) if self.levels > 1 else [img1]
 
+    def errors(self, img1_levels: Sequence[Tensor], img2_warped: Tensor, valid: Tensor) -> list[tuple[Tensor, Tensor]]:
+        """:func:`level_errors` of one warp of image 2, with this loss's settings."""
+        return level_errors(img1_levels, img2_warped, valid, self.data_term, self.alpha, self.epsilon,
+                            self.census_patch, self.pyramid)
+
+    def pair_losses(self, img1: Tensor, img2_warped: Tensor, valid: Tensor, per_pair: bool = False,
+                    img1_levels: Sequence[Tensor] | None = None,
+                    before: Sequence[tuple[Tensor, Tensor]] | None = None) -> Tensor:
+        """The loss of one warp of image 2 (a scalar, or ``(B,)`` with ``per_pair``); ``before``: the errors before
+        the cascade (:meth:`errors` of image 2 derotated), which ``out_of_view=before`` keeps for pixels out of view
+        (see :func:`reduce_levels`)."""
+        if self.is_paper_form and not per_pair:
+            return photometric_loss(img1, img2_warped, valid, self.alpha, self.epsilon)
+        levels = img1_levels if img1_levels is not None else self.image1_levels(img1)
+        return reduce_levels(self.errors(levels, img2_warped, valid), self.level_weights, per_pair,
+                             before if self.out_of_view == "before" else None)
+
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
         # out.img2_warped[0] is image 2 before the first block (derotated): no block's prediction is in it.
-        img1_levels = None if self.is_paper_form else self.image1_levels(batch.img1)
-        if self.normalize == "none":
-            return [self.pair_losses(batch.img1, w, v, img1_levels=img1_levels)
+        if self.is_paper_form:
+            return [photometric_loss(batch.img1, w, v, self.alpha, self.epsilon)
                     for w, v in zip(out.img2_warped[1:], out.valid[1:])]
-        with torch.no_grad():
-            reference = self.pair_losses(batch.img1, out.img2_warped[0], out.valid[0], True, img1_levels)
-        scale = reference.clamp_min(1e-6).reciprocal()
-        return [(self.pair_losses(batch.img1, w, v, True, img1_levels) * scale).mean()
-                for w, v in zip(out.img2_warped[1:], out.valid[1:])]
+        img1_levels = self.image1_levels(batch.img1)
+        before, scale = None, None
+        if self.out_of_view == "before" or self.normalize == "zero":
+            with torch.no_grad():
+                before = self.errors(img1_levels, out.img2_warped[0], out.valid[0])
+                if self.normalize == "zero":
+                    scale = reduce_levels(before, self.level_weights, per_pair=True).clamp_min(1e-6).reciprocal()
+        per_pair = scale is not None
+        stages = [self.pair_losses(batch.img1, w, v, per_pair, img1_levels, before)
+                  for w, v in zip(out.img2_warped[1:], out.valid[1:])]
+        return [(stage * scale).mean() for stage in stages] if per_pair else stages
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(weights={self.weights!r}, levels={self.levels}, "
-                f"level_weights={self.level_weights}, data_term={self.data_term!r}, normalize={self.normalize!r})")
+                f"level_weights={self.level_weights}, data_term={self.data_term!r}, normalize={self.normalize!r}, "
+                f"out_of_view={self.out_of_view!r})")
