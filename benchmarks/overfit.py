@@ -3,8 +3,8 @@
 Trains a fresh network on one fixed batch of training pairs (both directions, as training does) with the
 configured loss, optimizer and warm-up, and prints the batch's end-point error every ``--every`` steps next to the
 zero-translation prediction's, measured on the same batch, with how far each block's translation moves the image
-centre (pixels) and the norm of the gradient over each block's weights. A loss that cannot bring its own batch well below
-zero will not train a network; one that sends the error up by orders of magnitude diverges (a first Adam step
+centre (pixels) and the norm of the gradient over each block's weights. A loss that cannot bring its own batch well
+below zero will not train a network; one that sends the error up by orders of magnitude diverges (a first Adam step
 too large for a narrow basin, for example: try ``optimizer.warmup_steps``). Minutes on 2 cores, no data written.
 
 Examples::
