@@ -4,17 +4,16 @@ Two forms share one class, :class:`PhotometricLoss`:
 
 * the paper's (``loss=photometric_paper``, the loss of every ``experiment=paper/*`` row): the mean Charbonnier of
   ``img2_warped - img1`` over the valid pixels, at full resolution;
-* coarse to fine (``loss=photometric``): the same error on every level of a Gaussian pyramid of both images
-  (``kornia.geometry.transform.build_pyramid``), summed over the levels. A level ``l`` blurs and halves ``l``
-  times, so its error still falls when the warp is ``2**l`` times further off: the basin of the loss is as wide
-  as the motion, where the full-resolution error of a fine texture is flat a few pixels away from the truth (the
-  plateau around the zero prediction that ``python -m benchmarks.photometric_landscape`` measures). Unsupervised
-  optical flow trains the same way (UnFlow, ARFlow, SMURF). Optionally the data term is a soft census transform
-  (SMURF's), which compares the order of a pixel's neighbours rather than their grey levels.
+* coarse to fine (``loss=photometric``): the same error on every level of an image pyramid of both images (2 x 2
+  means, or kornia's ``build_pyramid`` with ``pyramid=gaussian``), summed over the levels. A level ``l`` is halved
+  ``l`` times, so its error keeps falling when the warp is ``2**l`` times further off, the way unsupervised optical
+  flow trains (UnFlow, ARFlow, SMURF). Measured on 1,000 pairs (``python -m benchmarks.photometric_landscape``,
+  ``docs/self_supervised.md``), four levels change the paper's landscape little. Optionally the data term is a
+  soft census transform (SMURF's), which compares the order of a pixel's neighbours rather than their grey levels.
 
 Every level is computed from image 2 warped once at full resolution (the network's own warp): for the nearly
 translational warps of a downward camera, blurring after the warp is blurring before it. A pixel of a coarse level
-counts where every full-resolution pixel under its blur kernel sampled inside image 2.
+counts where every full-resolution pixel under its kernel sampled inside image 2.
 """
 
 from __future__ import annotations
