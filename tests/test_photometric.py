@@ -200,3 +200,18 @@ def test_the_shipped_self_supervised_network_predicts_held_out_pairs(tmp_path, t
     rmse, zero = ((t - t_true).square().mean(0).sqrt().mean()), t_true.square().mean(0).sqrt().mean()
     assert rmse < 0.5 * zero
     assert loss_name(OmegaConf.load(runs.PRETRAINED_DIR / "cpu_selfsup" / "config.yaml").loss) == "photometric"
+
+
+@pytest.mark.parametrize("out_of_view, expected", [("ignore", 0.0), ("before", None)])
+def test_a_warp_with_nothing_in_view_scores_zero_only_where_out_of_view_pixels_are_ignored(out_of_view, expected):
+    """The paper's masked mean has a degenerate minimum: a translation that pushes image 2 out of view scores 0.
+    With ``out_of_view=before`` those pixels keep their error from before the cascade instead."""
+    loss = instantiate(compose("train", ["loss=photometric", f"loss.out_of_view={out_of_view}"]).loss)
+    torch.manual_seed(0)
+    img1, img2 = torch.rand(2, 2, 1, 32, 48)
+    inside, outside = torch.ones(2, 1, 32, 48), torch.zeros(2, 1, 32, 48)
+    out = CascadeOutput(t_cam2=[torch.zeros(2, 3)], img2_warped=[img2, torch.zeros_like(img2)], valid=[inside, outside])
+    (stage,) = loss.stage_losses(TrainingBatch(img1, img2, torch.zeros(2, 8), torch.zeros(2, 8)), out)
+    before = loss.pair_losses(img1, img2, inside)
+    assert stage.item() == pytest.approx(before.item() if expected is None else expected, rel=1e-6)
+    assert before.item() > 0.1

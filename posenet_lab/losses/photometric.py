@@ -139,6 +139,17 @@ def level_errors(
     return out
 
 
+def keep_error_before(error: Tensor, valid: Tensor, error_before: Tensor,
+                      valid_before: Tensor) -> tuple[Tensor, Tensor]:
+    """Pixels a warp sampled outside image 2 keep their error from before the cascade (not differentiated).
+
+    Returns ``(error, counted)``, both ``(B, 1, h, w)``: the combined error, and the pixels that count, those valid
+    before or now. So a warp that pushes the image out of view can never score below the unaligned error.
+    """
+    combined = error * valid + error_before.detach() * valid_before * (1 - valid)
+    return combined, torch.maximum(valid, valid_before)
+
+
 def reduce_levels(errors: Sequence[tuple[Tensor, Tensor]], level_weights: Sequence[float], per_pair: bool = False,
                   before: Sequence[tuple[Tensor, Tensor]] | None = None) -> Tensor:
     """``sum_l w_l * mean_l`` of :func:`level_errors`.
@@ -155,9 +166,7 @@ def reduce_levels(errors: Sequence[tuple[Tensor, Tensor]], level_weights: Sequen
         if before is None:
             term = masked_mean(error, valid, per_pair)
         else:
-            error0, valid0 = before[level]
-            combined = error * valid + error0.detach() * valid0 * (1 - valid)
-            term = masked_mean(combined, torch.maximum(valid, valid0), per_pair)
+            term = masked_mean(*keep_error_before(error, valid, *before[level]), per_pair)
         total = float(weight) * term if total is None else total + float(weight) * term
     return total
 

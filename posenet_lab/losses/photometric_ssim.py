@@ -21,6 +21,7 @@ from torch import Tensor
 from posenet_lab.models import CascadeOutput
 
 from .base import Loss, TrainingBatch
+from .photometric import keep_error_before
 
 
 def ssim_l1_map(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
@@ -45,9 +46,7 @@ def ssim_l1(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float 
     error, inside = ssim_l1_map(img1, img2_warped, valid, alpha_ssim, window_size)
     if fallback is None:
         return torch.dot(error.flatten(), inside.flatten()) / inside.sum().clamp_min(1.0)
-    error0, inside0 = fallback
-    combined = error * inside + error0.detach() * inside0 * (1 - inside)
-    counted = torch.maximum(inside, inside0)
+    combined, counted = keep_error_before(error, inside, *fallback)
     return combined.sum() / counted.sum().clamp_min(1.0)
 
 
