@@ -36,7 +36,6 @@ from hydra.utils import instantiate
 from posenet_lab.configs import compose
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import (
-    Intrinsics,
     both_directions,
     homography_from_rtn,
     homo8_translation,
@@ -45,6 +44,7 @@ from posenet_lab.geometry import (
     warp_by_homography,
 )
 from posenet_lab.losses import PhotometricLoss
+from posenet_lab.models.cascade_io import default_intrinsics
 
 RAY = np.round(np.linspace(0.0, 2.0, 21), 3)
 BASIN_STEPS = np.array([0.005, 0.01, 0.02, 0.04, 0.06, 0.08, 0.12, 0.16, 0.24, 0.32])
@@ -206,8 +206,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.reverse:
         img1, img2, homo8 = (x[count:] for x in both_directions(img1, img2, homo8))
     height, width = img1.shape[-2:]
-    intrinsics = Intrinsics(width=width, height=height, fx=(width - 1) / 2, fy=(width - 1) / 2,
-                            cx=(width - 1) / 2, cy=(height - 1) / 2)
+    intrinsics = default_intrinsics((height, width), None)  # the networks' camera: 90 deg across the width
     K = intrinsics.matrix(torch.float32)
     groups = {"texture": [texture_kind(sources[i]) for i in range(count)],
               "motion": motion_bin(homo8_translation(homo8), intrinsics.fx)}

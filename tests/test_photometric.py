@@ -25,9 +25,9 @@ def pairs(root, count=4):
 
 def warp(img2, homo8, t):
     from benchmarks.photometric_landscape import warp_with
-    from posenet_lab.geometry import Intrinsics
+    from posenet_lab.models.cascade_io import default_intrinsics
 
-    K = Intrinsics(width=320, height=224, fx=159.5, fy=159.5, cx=159.5, cy=111.5).matrix(torch.float32)
+    K = default_intrinsics((224, 320), None).matrix(torch.float32)
     return warp_with(img2, homo8, t, K)
 
 
