@@ -20,11 +20,11 @@ import torch
 
 from posenet_lab.configs import compose
 from posenet_lab.flight.attitude import build_attitude
-from posenet_lab.geometry import Intrinsics
+from posenet_lab.methods import MethodSettings, NetworkMethod
 from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 from posenet_lab.vio.estimator import run_estimator
-from posenet_lab.vio.measurements import MEASUREMENTS, Context
+from posenet_lab.vio.measurements import measure_with
 from posenet_lab.vio.run import settings_from
 
 WARMUP = 10
@@ -39,32 +39,30 @@ def main() -> None:
     parser.add_argument("--out", default="outputs/benchmarks/vio.json")
     args = parser.parse_args()
 
-    cfg = compose("vio", [f"run={args.run}", f"sequence={args.sequence}", f"vio.backend={args.backend}",
+    cfg = compose("vio", [f"run={args.run}", f"sequence={args.sequence}", f"backend={args.backend}",
                           "out=/tmp/benchmark_vio"])
     settings = settings_from(cfg)
     sequence = open_sequence(args.sequence)
-    context = Context(Path(args.run), cfg, Path(args.out).parent / "vio_work")
-    measure = MEASUREMENTS.get("network")(context)
-    K = context.K
-    target = Intrinsics(fx=float(K[0, 0]), fy=float(K[1, 1]), cx=float(K[0, 2]), cy=float(K[1, 2]),
-                        width=context.image_hw[1], height=context.image_hw[0])
+    network = NetworkMethod(MethodSettings.from_config(cfg, Path(args.run), Path(args.out).parent / "vio_work"))
+    target = network.camera
+    measure = measure_with(network, target.matrix().numpy())
     resample = Resampler(sequence.camera, target)
     frames = [resample(sequence.frames[k]) for k in range(args.frames)]  # read outside the timing
     cache = iter(frames)
     world_R_imu = build_attitude("madgwick").estimate(sequence).at(sequence.imu.t)
     poses = []
 
-    def recording(pair, pose):
-        poses.append((pair, pose))
-        return measure(pair, pose)
+    def recording(img1, img2, pose, t_true=None):
+        poses.append((img1, img2, pose))
+        return measure(img1, img2, pose)
 
     track = run_estimator("network", sequence, world_R_imu, recording, settings, lambda image: next(cache),
                           (0, args.frames))
     per_frame = (track.measurement_s + track.filter_s)[1 + WARMUP:]
     alone = []
-    for pair, pose in poses[WARMUP:]:
+    for img1, img2, pose in poses[WARMUP:]:
         start = time.perf_counter()
-        measure(pair, pose)
+        measure(img1, img2, pose)
         alone.append(time.perf_counter() - start)
     interval = float(np.median(np.diff(sequence.frames.t)))
     result = {"backend": args.backend, "frames": len(per_frame), "threads": torch.get_num_threads(),

@@ -1,22 +1,18 @@
 # python -m posenet_lab.fly run=RUN_DIR sequence=DIR [attitude=madgwick|truth] [prior=zero|previous|truth]
 #   [backend=torch|onnx|torch_export|inductor] ["baselines=[sift,orb]"] [equalize=true]
-run: null                # a training run (RUN_DIR); null runs the baselines (and zero) alone
-ckpt: best               # best | last | a checkpoint path
-backend: torch           # how the network runs (posenet_lab.evaluate's backends)
+defaults:
+  - methods: default     # run, ckpt, backend, baselines, equalize, max_matches, ransac, seed
+  - _self_
+
 sequence: ???            # a flight: a EuRoC / UZH-FPV folder or a ROS bag (posenet_lab.sequences)
 sequence_format: auto    # auto | euroc | uzh_fpv | rosbag | ...
 sequence_settings: {}    # the reader's settings, e.g. {calibration: PATH, floor_z: 0.0, max_imu_gap_s: 0.05}
 attitude: madgwick       # madgwick (ahrs, IMU only) | truth (the ground truth's orientation)
 attitude_settings: {}    # madgwick: {gain: 0.0005, init: accelerometer|truth|level, gyro_bias: none|rest|[x,y,z]}
 prior: zero              # zero | previous (the last prediction, carried to the new pair) | truth
-baselines: []            # feature baselines on the same undistorted frames: sift, orb, fast, fast_klt
-equalize: false          # histogram-equalise the frames for the baselines (the paper's "SIFT eq.")
-max_matches: 50
-ransac: {threshold_px: 2.0, iterations: 200}
 frames: {start: 0, stop: null, step: 1}   # which frames: pairs are consecutive frames of this selection
 plots: true
 out: null                # default RUN_DIR/fly/<sequence>, or outputs/fly/<sequence> without a run
-seed: 0
 
 hydra:
   run:

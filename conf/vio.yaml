@@ -5,23 +5,19 @@
 # filter's own prediction (Eq. 2). Writes RUN_DIR/vio/<sequence>/ (or out=): metrics.json, <estimator>.tum,
 # <estimator>_states.csv, ground_truth.tum, velocity.png, trajectory.png. Bad settings fail before any work.
 defaults:
+  - methods: default     # run, ckpt, backend, equalize, max_matches, ransac, seed
   - vio: default
   - _self_
 
-run: null                # a training run (RUN_DIR) for measurement=network
-ckpt: best               # best | last | calibrated (posenet_lab.calibrate) | a checkpoint path
+backend: torchscript     # the network's exported form, as a flight computer runs it (the paper flew LibTorch's)
 sequence: ???            # a flight: a EuRoC / UZH-FPV folder or a ROS bag (posenet_lab.sequences), with IMU and range
 sequence_format: auto
 sequence_settings: {}
-measurement: network     # the vision measurement fused: network | sift | none (IMU and range finder alone)
+measurement: network     # the vision measurement fused: a method (network, sift, orb, ..., oracle) | none (no vision)
 baselines: [none, sift]  # more estimators in the same run, on the same frames and attitude
 attitude: madgwick       # the attitude filter (posenet_lab.flight.attitude): madgwick | truth
 attitude_settings: {}
 frames: {start: 0, stop: null}   # which frames (indices) the VIO runs over
-equalize: false          # sift: histogram-equalise the frames first
-max_matches: 50
-ransac: {threshold_px: 2.0, iterations: 200}
-seed: 0
 plots: true
 progress: true
 out: null                # default RUN_DIR/vio/<sequence>, or outputs/vio/<sequence> without a run

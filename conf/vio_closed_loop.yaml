@@ -5,19 +5,16 @@
 # rendered as it flies and the network refines the filter's prior on each. Writes RUN_DIR/vio/closed_loop/<flight>/.
 defaults:
   - fly
+  - methods: default     # run, ckpt, backend, equalize, max_matches, ransac, seed
   - vio: default
   - _self_
 
-run: null                # a training run (RUN_DIR): the network in the loop
-ckpt: best
-measurement: network     # network | sift | none (IMU and range finder alone)
+backend: torchscript     # the network's exported form, as a flight computer runs it
+measurement: network     # a method (network, sift, orb, ..., zero) | none (IMU and range finder alone)
 state: vio               # what the controller sees: vio (the estimate) | truth (the true state)
 compare_truth: true      # also fly with the true state in the loop (the reference for the tracking error)
 duration_s: 20.0
 out: null                # default RUN_DIR/vio/closed_loop/<flight>
-equalize: false          # sift only
-max_matches: 50
-ransac: {threshold_px: 2.0, iterations: 200}
 floor:
   margin_m: 3.0          # floor beyond the reference's footprint: room for tracking errors
 

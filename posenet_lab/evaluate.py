@@ -7,11 +7,11 @@ entry per method: ``network``, ``zero`` and each baseline) and ``predictions.npz
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import hydra
@@ -20,7 +20,6 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
-from posenet_lab.baselines import MATCHERS, FeatureBaseline
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import is_whole
 from posenet_lab.data import PairDataset
@@ -28,8 +27,8 @@ from posenet_lab.geometry import homo8_attitude, homo8_translation, with_transla
 from posenet_lab.metrics.error_budget import describe
 from posenet_lab.metrics.evaluation import method_metrics
 from posenet_lab.models.cascade_io import default_intrinsics
-from posenet_lab.registry import Registry, UnknownEntryError
-from posenet_lab.runs import Run, RunError, load_network, resolve_run, run_config
+from posenet_lab.methods import MethodError, MethodSettings, Pair, Prior, build_method, camera_of, method_names
+from posenet_lab.runs import Run, RunError, resolve_run, run_config
 
 log = logging.getLogger(__name__)
 
@@ -42,180 +41,104 @@ def dataset_name(root: Path) -> str:
     return f"{root.parent.name}_{root.name}" if root.parent.name else root.name
 
 
-def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, generator: torch.Generator) -> torch.Tensor:
+def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, prior: Prior, generator: torch.Generator) -> torch.Tensor:
     """The pose the methods are given: IMU angles with noise, translation zero or a (noisy) truth prior."""
     attitude = homo8_attitude(homo8)
     if cfg.attitude_noise_deg:
         noise = torch.randn(attitude.shape, generator=generator, dtype=homo8.dtype)
         attitude = attitude + math.radians(float(cfg.attitude_noise_deg)) * noise
     pose = torch.cat([attitude, homo8_translation(homo8)], dim=-1)
-    if cfg.prior == "zero":
+    if prior is Prior.ZERO:
         return without_prior(pose)
-    if cfg.prior == "truth":
-        noise = torch.randn(pose.shape[0], 3, generator=generator, dtype=pose.dtype)
-        return with_translation(pose, homo8_translation(pose) + float(cfg.prior_noise) * noise)
-    raise EvaluationError(f"prior={cfg.prior!r} is unknown; use zero or truth")
-
-
-# ``(net, workdir) -> (img1, img2, pose) -> t (B, 3)`` numpy: how the network is run.
-BACKENDS: Registry[Callable] = Registry("backend", setting="backend")
-
-
-# A backend builds ``(img1, img2, pose) -> [t (B, 3), sigma (B, 3)?]``: every output of the network as numpy arrays,
-# in the order of ``net.output_names``.
-@BACKENDS.register("torch")
-def torch_backend(net, workdir: Path):
-    """Eager PyTorch."""
-    from posenet_lab.models.export import as_arrays
-
-    def run(img1, img2, pose):
-        with torch.inference_mode():
-            return as_arrays(net(img1, img2, pose))
-    return run
-
-
-@BACKENDS.register("onnx")
-def onnx_backend(net, workdir: Path):
-    """The network exported to ONNX and run by ONNX Runtime (CPU)."""
-    from posenet_lab.models.export import export_onnx, onnx_session, run_onnx_all
-
-    session = onnx_session(export_onnx(net, workdir / "model.onnx"))
-    return lambda img1, img2, pose: run_onnx_all(session, img1, img2, pose)
-
-
-@BACKENDS.register("torch_export")
-def torch_export_backend(net, workdir: Path):
-    """A ``torch.export`` program of the network."""
-    from posenet_lab.models.export import as_arrays, export_program
-
-    program = export_program(net, workdir / "model.pt2").module()
-
-    def run(img1, img2, pose):
-        with torch.no_grad():
-            return as_arrays(program(img1, img2, pose))
-    return run
-
-
-@BACKENDS.register("inductor")
-def inductor_backend(net, workdir: Path):
-    """The network compiled by ``torch.compile``'s inductor with its weights frozen in (C++ between the kernels on a
-    CPU, which needs a C++ compiler); each batch size compiles once on its first call."""
-    from posenet_lab.models.export import as_arrays, compile_for_inference
-
-    compiled = compile_for_inference(net)
-    return lambda img1, img2, pose: as_arrays(compiled(img1, img2, pose))
-
-
-def network_runner(run_dir: Path, cfg: DictConfig, workdir: Path):
-    """``(img1, img2, pose) -> [t (B, 3), sigma (B, 3)?]`` numpy for the chosen backend, the network (for its image
-    size and outputs) and its checkpoint."""
-    factory = BACKENDS.get(cfg.backend)
-    net, checkpoint = load_network(run_dir, cfg.ckpt)
-    return factory(net, workdir), net, checkpoint
+    noise = torch.randn(pose.shape[0], 3, generator=generator, dtype=pose.dtype)
+    return with_translation(pose, homo8_translation(pose) + float(cfg.prior_noise) * noise)
 
 
 def evaluate(cfg: DictConfig) -> dict:
     """Run every method over the data set; returns the metrics written to ``metrics.json``."""
     try:
-        BACKENDS.get(cfg.backend)
-    except UnknownEntryError as error:
+        prior = Prior.parse(cfg.prior, (Prior.ZERO, Prior.TRUTH))
+        names = method_names(cfg.baselines)  # every method is checked before any work (the message lists them)
+        settings = MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
         raise EvaluationError(str(error)) from None
-    # baselines=sift (one name, not a list) is taken as [sift] rather than as the letters s, i, f, t.
-    names = [cfg.baselines] if isinstance(cfg.baselines, str) else list(cfg.baselines or [])
     for setting in ("data.limit", "window"):
         value = OmegaConf.select(cfg, setting)
         if value is not None and not is_whole(value):
             raise EvaluationError(f"{setting}={value!r} must be a whole number >= 1"
                                   + (" (or null for every pair)" if setting == "data.limit" else ""))
-    for n in names:  # every baseline is checked before any work (the registry's message lists those available)
-        try:
-            MATCHERS.get(n)
-        except UnknownEntryError as error:
-            raise EvaluationError(str(error)) from None
     root = Path(cfg.data.root)
     dataset = PairDataset(root, cfg.data.format, cfg.data.target, bool(cfg.data.get("skip_incomplete", False)))
     run_dir = resolve_run(cfg.run)
     name = cfg.data.name or dataset_name(root)
     out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)
+    settings = dataclasses.replace(settings, run=run_dir, workdir=out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise EvaluationError(f"cannot write the evaluation into {str(out)!r} ({error.strerror or error})"
                               + ("" if cfg.out else "; the run folder may be read-only: pass out=DIR")) from None
 
-    runner, net, checkpoint = None, None, None
+    methods = {"zero": build_method("zero", settings)}
     if run_dir is not None:
         if not (run_dir / "checkpoints").exists():
             raise RunError(f"run folder {str(run_dir)!r} has no checkpoints/ folder (train it first)")
-        runner, net, checkpoint = network_runner(run_dir, cfg, out)
-        if tuple(dataset.image_hw) != tuple(net.image_hw):
+        methods["network"] = network = build_method("network", settings)
+        if tuple(dataset.image_hw) != tuple(network.net.image_hw):
             raise EvaluationError(
                 f"data.root={str(root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} but the run's "
-                f"model {net.name!r} takes {net.image_hw[0]}x{net.image_hw[1]}"
+                f"model {network.net.name!r} takes {network.net.image_hw[0]}x{network.net.image_hw[1]}"
             )
+    for n in names:
+        if n not in methods:
+            methods[n] = build_method(n, settings)
     # The camera the network was built for, or the 90° camera of the data's image size for baselines alone.
-    K = net.K.double().numpy() if net is not None else default_intrinsics(dataset.image_hw, None).matrix().numpy()
+    K = camera_of(methods, default_intrinsics(dataset.image_hw, None)).matrix().numpy()
     limit = int(cfg.data.limit) if cfg.data.limit else len(dataset)
     indices = list(range(min(limit, len(dataset))))
     loader = DataLoader(torch.utils.data.Subset(dataset, indices), batch_size=int(cfg.batch_size), shuffle=False)
 
     generator = torch.Generator().manual_seed(int(cfg.seed))
-    baselines = {n: FeatureBaseline(n, bool(cfg.equalize), int(cfg.max_matches), float(cfg.ransac.threshold_px),
-                                    int(cfg.ransac.iterations), int(cfg.seed)) for n in names}
     truth, inputs, index = [], [], []
-    predictions = {"network": [], **{n: [] for n in names}}
+    predictions, failures, seconds = ({n: [] for n in methods} for _ in range(3))
     sigmas = []  # the network's predicted standard deviations, when it has an uncertainty head
-    failures = {n: [] for n in names}
-    seconds = {"network": [], **{n: [] for n in names}}
     for batch in loader:
-        pose = noisy_inputs(batch["homo8"].double(), cfg, generator).float()
-        truth.append(batch["homo8"].double().numpy())
+        homo8 = batch["homo8"].double()
+        pose = noisy_inputs(homo8, cfg, prior, generator).float()
+        truth.append(homo8.numpy())
         inputs.append(pose.numpy())
         index.append(batch["index"].numpy())
-        if runner is not None:
+        pair = Pair(batch["img1"], batch["img2"], K, homo8_translation(homo8).numpy())
+        for n, method in methods.items():
             start = time.perf_counter()
-            outputs = runner(batch["img1"], batch["img2"], pose)
-            seconds["network"].append((time.perf_counter() - start, len(pose)))
-            predictions["network"].append(outputs[0])
-            if len(outputs) > 1:
-                sigmas.append(outputs[1])
-        img1 = (batch["img1"][:, 0] * 255).round().to(torch.uint8).numpy()
-        img2 = (batch["img2"][:, 0] * 255).round().to(torch.uint8).numpy()
-        for n, baseline in baselines.items():
-            for i in range(len(pose)):
-                start = time.perf_counter()
-                estimate = baseline.estimate(img1[i], img2[i], pose[i].double().numpy(), K)
-                seconds[n].append((time.perf_counter() - start, 1))
-                predictions[n].append(estimate.t_cam2[None])
-                failures[n].append(not estimate.ok)
+            estimate = method.estimate(pair, pose)
+            seconds[n].append((time.perf_counter() - start, len(pair)))
+            predictions[n].append(estimate.t)
+            failures[n].append(~estimate.ok)
+            if n == "network" and estimate.sigma is not None:
+                sigmas.append(estimate.sigma)
     truth_all = np.concatenate(truth)
     index_all = np.concatenate(index)
     sources = dataset.sources()
     sources = None if sources is None else [sources[i] for i in index_all]
     window = int(cfg.window)
     results: dict = {"data": str(root), "pairs": len(truth_all), "target": cfg.data.target,
-                     "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": cfg.prior, "window": window}
+                     "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": prior.value, "window": window}
     arrays = {"homo8_true": truth_all, "pose_input": np.concatenate(inputs), "index": index_all}
-    methods = {"zero": (np.zeros((len(truth_all), 3)), None, None)}
-    if runner is not None:
-        methods["network"] = (np.concatenate(predictions["network"]), None, seconds["network"])
-        results["run"] = str(run_dir)
-        results["checkpoint"] = str(checkpoint)
-        results["backend"] = cfg.backend
-    for n in names:
-        methods[n] = (np.concatenate(predictions[n]), np.array(failures[n]), seconds[n])
-    for method, (t_pred, failed, timing) in methods.items():
+    if "network" in methods:
+        results.update(run=str(run_dir), checkpoint=str(methods["network"].checkpoint), backend=cfg.backend)
+    summary = {n: (np.concatenate(predictions[n]), np.concatenate(failures[n]), seconds[n]) for n in methods}
+    for method, (t_pred, failed, timing) in summary.items():
         results[method] = method_metrics(t_pred, truth_all, failed, timing, window, sources, index_all)
         arrays[f"t_{method}"] = t_pred
-        if failed is not None:
-            arrays[f"failed_{method}"] = failed
+        arrays[f"failed_{method}"] = failed
     if sigmas:
         arrays["sigma_network"] = np.concatenate(sigmas)
-        results["network"]["uncertainty"] = network_uncertainty(arrays, net, window, out, name)
+        results["network"]["uncertainty"] = network_uncertainty(arrays, methods["network"].net, window, out, name)
     if cfg.plots is True or (cfg.plots == "auto" and cfg.data.format == "native" and _is_sweep(root)):
         from posenet_lab.reporting.sweep_plots import sweep_plots
 
-        results["plots"] = [str(p) for p in sweep_plots(root, arrays, methods, out, window)]
+        results["plots"] = [str(p) for p in sweep_plots(root, arrays, summary, out, window)]
     np.savez_compressed(out / "predictions.npz", **arrays)
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")

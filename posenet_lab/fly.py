@@ -10,6 +10,7 @@ axis, failure rate, frames/s; the attitude's tilt error), ``predictions.csv`` (p
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from pathlib import Path
@@ -19,12 +20,12 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from posenet_lab.baselines import MATCHERS, FeatureBaseline
+from posenet_lab.baselines import MATCHERS as FEATURES
 from posenet_lab.cli import reports_errors
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
-from posenet_lab.geometry import Intrinsics, homo8_translation
-from posenet_lab.registry import UnknownEntryError
+from posenet_lab.geometry import Intrinsics
+from posenet_lab.methods import MethodError, MethodSettings, Prior, build_method, camera_of, method_names
 from posenet_lab.runs import Run, resolve_run
 from posenet_lab.sequences import open_sequence
 
@@ -35,83 +36,50 @@ class FlightError(ValueError):
     """A setting or input the flight evaluation cannot use (the message names it)."""
 
 
-def network_method(run_dir: Path, cfg: DictConfig, workdir: Path):
-    from posenet_lab.evaluate import network_runner
-
-    runner, net, _ = network_runner(run_dir, cfg, workdir)
-    K = net.K.double()
-    target = Intrinsics(fx=float(K[0, 0]), fy=float(K[1, 1]), cx=float(K[0, 2]), cy=float(K[1, 2]),
-                        width=net.image_hw[1], height=net.image_hw[0])
-
-    def method(img1, img2, pair_u8, pose, K):
-        return runner(img1, img2, pose)[0], True
-
-    return method, target
-
-
-def baseline_method(name: str, cfg: DictConfig):
-    # equalize=False: the runner equalises each frame once for every baseline (cfg.equalize).
-    baseline = FeatureBaseline(name, False, int(cfg.max_matches), float(cfg.ransac.threshold_px),
-                               int(cfg.ransac.iterations), int(cfg.seed))
-
-    def method(img1, img2, pair_u8, pose, K):
-        estimate = baseline.estimate(pair_u8[0], pair_u8[1], pose[0].double().numpy(), K)
-        return estimate.t_cam2, estimate.ok
-
-    return method
-
-
-def zero_method(img1, img2, pair_u8, pose, K):
-    return np.zeros(3), True
-
-
-def oracle_method(img1, img2, pair_u8, pose, K):
-    """With ``prior=truth``: the input translation itself, i.e. the ground truth as the prediction. Its RMSE checks
-    the conventions of the whole chain (reader, attitude input, pair truth, v/d) and must be about zero."""
-    return homo8_translation(pose)[0].double().numpy(), True
-
-
 def fly(cfg: DictConfig) -> dict:
     """Check every setting, open the flight, run every method; returns what ``metrics.json`` holds."""
-    for name in cfg.baselines or []:
-        try:
-            MATCHERS.get(name)
-        except UnknownEntryError as error:
-            raise FlightError(str(error)) from None
+    try:
+        prior = Prior.parse(cfg.prior)
+        names = method_names(cfg.baselines)
+        settings = MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
+        raise FlightError(str(error)) from None
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
     run_dir = resolve_run(cfg.run)
     if run_dir is not None:
         Run(run_dir).checkpoint(cfg.ckpt)  # a run without checkpoints fails here, naming the folder
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
-    variant = f"prior_{cfg.prior}_attitude_{cfg.attitude}" + ("_eq" if cfg.equalize else "")
+    variant = f"prior_{prior.value}_attitude_{cfg.attitude}" + ("_eq" if cfg.equalize else "")
     out = Path(cfg.out) if cfg.out else (Run(run_dir).path if run_dir else Path("outputs")) / "fly" / \
         sequence.name / variant
-    methods, target = {}, Intrinsics()
-    workdir = out / "work"
+    settings = dataclasses.replace(settings, run=run_dir, workdir=out / "work")
+    methods = {}
     if run_dir is not None:
-        workdir.mkdir(parents=True, exist_ok=True)
-        methods["network"], target = network_method(run_dir, cfg, workdir)
-    for name in cfg.baselines or []:
-        methods[f"{name}_eq" if cfg.equalize else name] = baseline_method(name, cfg)
-    methods["zero"] = zero_method
-    if cfg.prior == "truth":
-        methods["oracle"] = oracle_method
+        methods["network"] = build_method("network", settings)
+    for name in names:
+        # Feature methods on equalised frames are called <name>_eq.
+        shown = f"{name}_eq" if cfg.equalize and name in FEATURES.names() else name
+        methods.setdefault(shown, build_method(name, settings))
+    methods.setdefault("zero", build_method("zero", settings))
+    if prior is Prior.TRUTH:
+        methods.setdefault("oracle", build_method("oracle", settings))
+    target = camera_of(methods, Intrinsics())
 
     estimate = attitude_source.estimate(sequence)
     world_R_imu = estimate.at(sequence.frames.t)
     cam_R_world = sequence.cam_R_imu @ world_R_imu.transpose(0, 2, 1)
     frames = (int(cfg.frames.start), None if cfg.frames.stop is None else int(cfg.frames.stop), int(cfg.frames.step))
     with torch.inference_mode():
-        result = run_flight(sequence, cam_R_world, methods, target, str(cfg.prior), frames, bool(cfg.equalize))
+        result = run_flight(sequence, cam_R_world, methods, target, prior, frames)
     truth = result["truth"]
     world_R_cam2 = truth.world_R_cam2 if truth is not None else cam_R_world[result["second"]].transpose(0, 2, 1)
     metrics = {"sequence": str(sequence.source), "format": sequence.format, "name": sequence.name,
-               "prior": str(cfg.prior), "equalize": bool(cfg.equalize),
+               "prior": prior.value, "equalize": bool(cfg.equalize),
                "attitude": attitude_metrics(sequence, world_R_imu, str(cfg.attitude)),
                "target_camera": {"fx": target.fx, "fy": target.fy, "cx": target.cx, "cy": target.cy,
                                  "width": target.width, "height": target.height},
                **flight_metrics(result, world_R_cam2)}
-    if run_dir is not None:
+    if "network" in methods:
         metrics["run"] = str(run_dir)
         metrics["backend"] = str(cfg.backend)
     out.mkdir(parents=True, exist_ok=True)

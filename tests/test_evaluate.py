@@ -101,8 +101,9 @@ def test_sweep_plots_are_written(sharp_and_blurry, tmp_path):
 
 def test_unknown_and_non_free_baselines_are_refused(sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
-    with pytest.raises(EvaluationError, match="baselines='brisk' is unknown; expected one of \\['sift', 'orb'"):
-        evaluate(eval_cfg(f"data.root={sharp}", "baselines=[brisk]", f"out={tmp_path}"))
+    with pytest.raises(EvaluationError, match="baselines='harris' is unknown; expected one of \\['network', 'zero', "
+                                              "'oracle', 'sift', 'orb'"):
+        evaluate(eval_cfg(f"data.root={sharp}", "baselines=[harris]", f"out={tmp_path}"))
     with pytest.raises(EvaluationError, match="SURF is non-free"):
         evaluate(eval_cfg(f"data.root={sharp}", "baselines=[surf]", f"out={tmp_path}"))
 

@@ -15,6 +15,7 @@ from posenet_lab.flight.attitude import AttitudeEstimate
 from posenet_lab.geometry.frames import interpolate_rotations
 from posenet_lab.flight.run import flight_metrics
 from posenet_lab.geometry import Intrinsics, homo8_translation
+from posenet_lab.methods import Estimate, OracleMethod, ZeroMethod
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence
 
 from .test_sequences import write_euroc
@@ -85,19 +86,22 @@ def test_ground_truth_translation_as_the_prediction_gives_zero_error(tmp_path):
     sequence = open_sequence(write_euroc(tmp_path / "euroc", frames=6))
     estimate = build_attitude("truth").estimate(sequence)
     cam_R_world = sequence.cam_R_imu @ estimate.at(sequence.frames.t).transpose(0, 2, 1)
-    seen = []
 
-    def echo_prior(img1, img2, pair_u8, pose, K):  # returns its input translation: the prior
-        seen.append(homo8_translation(pose)[0].double().numpy())
-        return seen[-1], True
+    class EchoPrior:  # a method returning its input translation: the prior
+        name, camera, provenance = "echo", None, {}
+
+        def estimate(self, pair, pose):
+            return Estimate(homo8_translation(pose).double().numpy(), None, np.ones(len(pair), dtype=bool))
 
     target = Intrinsics()
-    result = run_flight(sequence, cam_R_world, {"truth": echo_prior}, target, prior="truth")
+    methods = {"truth": EchoPrior(), "oracle": OracleMethod()}
+    result = run_flight(sequence, cam_R_world, methods, target, prior="truth")
     metrics = flight_metrics(result, result["truth"].world_R_cam2)
     assert metrics["truth"]["rmse_v_over_d"] < 1e-6 and metrics["pairs"] == 5
+    assert metrics["oracle"]["rmse_v_over_d"] < 1e-12  # the ground truth the runner hands the methods
     # The circle: 1.5 m/s at 2 m, so ‖v‖/d is about 0.75 1/s (the camera sits a few cm off the IMU).
     assert metrics["ground_truth"]["mean_speed_over_d"] == pytest.approx(0.75, rel=0.03)  # camera lever arm
-    zero = run_flight(sequence, cam_R_world, {"zero": lambda *a: (np.zeros(3), True)}, target, prior="zero")
+    zero = run_flight(sequence, cam_R_world, {"zero": ZeroMethod()}, target, prior="zero")
     assert flight_metrics(zero, zero["truth"].world_R_cam2)["zero"]["rmse_v_over_d"] > 0.2  # 0.76 1/s, horizontal
 
 
@@ -106,18 +110,17 @@ def test_the_previous_prior_carries_a_constant_velocity_exactly(tmp_path):
     cam_R_world = sequence.cam_R_imu @ build_attitude("truth").estimate(sequence).at(sequence.frames.t) \
         .transpose(0, 2, 1)
     priors = []
-    truth_t = []
 
-    def oracle(img1, img2, pair_u8, pose, K):
-        priors.append(pose[0, 5:].double().numpy())
-        return truth_t[len(priors) - 1], True
+    class RecordingOracle(OracleMethod):  # the truth as the prediction, recording the prior it was given
+        def estimate(self, pair, pose):
+            priors.append(pose[0, 5:].double().numpy())
+            return super().estimate(pair, pose)
 
     from posenet_lab.flight.run import pair_truth
 
     first = np.arange(5)
     truth = pair_truth(sequence, first, first + 1)
-    truth_t.extend(truth.t_cam2)
-    run_flight(sequence, cam_R_world, {"oracle": oracle}, Intrinsics(), prior="previous")
+    run_flight(sequence, cam_R_world, {"oracle": RecordingOracle()}, Intrinsics(), prior="previous")
     assert not priors[0].any()  # the first pair has no previous prediction
     # On a circle at constant speed the world velocity turns slowly: the carried prior is close to the truth.
     for k in range(1, 5):

@@ -62,7 +62,7 @@ def test_every_jacobian_matches_finite_differences(seed):
 
 
 def test_translation_model_is_the_conventions_t_for_constant_acceleration():
-    """t = R2 (C1 - C2) / d1 (CONVENTIONS.md) with image 1 the current frame: exact when the acceleration is constant
+    """t = R2 (C1 - C2) / d1 (docs/conventions.md), image 1 the current frame: exact when the acceleration is constant
     and the attitude fixed (the model's mean velocity v - a dt / 2 is then exact), lever arm included."""
     rng = np.random.default_rng(4)
     model = DragModel(0.35)
@@ -119,7 +119,7 @@ def test_drag_makes_velocity_observable_and_true_translations_sharpen_it(flight)
     processed = np.flatnonzero((frame_t > sequence.imu.t[0]) & (frame_t <= sequence.imu.t[-1]))
     calls = []
 
-    def exact(pair, pose):  # call n is the pair (processed[n + 1], processed[n])
+    def exact(img1, img2, pose, t_true=None):  # call n is the pair (processed[n + 1], processed[n])
         k = processed[len(calls) + 1]
         calls.append(pose)
         return cam_R_world[k - 1] @ (centres[k] - centres[k - 1]) / heights[k], None, True
@@ -137,7 +137,7 @@ def test_nan_measurements_are_skipped_and_counted_and_the_filter_keeps_running(f
     world_R_imu = build_attitude("madgwick").estimate(sequence).at(sequence.imu.t)
     calls = {"n": 0}
 
-    def sometimes_nan(pair, pose):  # every other pair NaN, the others the filter's own prior
+    def sometimes_nan(img1, img2, pose, t_true=None):  # every other pair NaN, the others the filter's own prior
         calls["n"] += 1
         value = np.full(3, np.nan) if calls["n"] % 2 else pose[0, 5:].double().numpy()
         return value, None, True
@@ -189,8 +189,8 @@ def test_bad_inputs_have_clear_messages(flight, tmp_path):
         vio(vio_cfg(f"sequence={flight}", f"run={fake_run(tmp_path, 'table4_row1')}", "baselines=[]"))
     with pytest.raises(VioError, match=r"vio.noise.translation=\[0.001, 0.002\] must be one number or three"):
         vio(vio_cfg(f"sequence={flight}", "measurement=none", "vio.noise.translation=[0.001,0.002]"))
-    with pytest.raises(VioError, match="vio.backend='libtorch' is unknown"):
-        vio(vio_cfg(f"sequence={flight}", "measurement=none", "vio.backend=libtorch"))
+    with pytest.raises(VioError, match="backend='libtorch' is unknown"):
+        vio(vio_cfg(f"sequence={flight}", "measurement=none", "backend=libtorch"))
     with pytest.raises(ValueError, match="measurement='orb_slam' is unknown"):
         vio(vio_cfg(f"sequence={flight}", "measurement=orb_slam"))
     # A sequence without a range finder, and one without an IMU.

@@ -1,5 +1,4 @@
 # The VIO filter's settings (posenet_lab.vio), shared by python -m posenet_lab.vio and posenet_lab.vio.closed_loop.
-backend: torchscript   # the network's exported form: torchscript (LibTorch's, as the paper flew) | onnx
 drag_per_s: 0.3        # linear rotor drag over mass, 1/s (python -m posenet_lab.vio.drag sequence=DIR identifies it)
 init: rest             # rest: zero velocity, height from the first range reading | truth: the ground truth's state
 init_velocity_std: 3.0 # m/s: a flight may start at speed; a small value makes the gate refuse the first updates

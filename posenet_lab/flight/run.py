@@ -21,7 +21,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 
@@ -32,12 +31,12 @@ from posenet_lab.geometry import (
     propagate_translation,
 )
 from posenet_lab.geometry.frames import homo8_from_rotations
+from posenet_lab.methods import Method, Pair, Prior
 from posenet_lab.sequences import Sequence, SequenceError
 from posenet_lab.sequences.undistort import Resampler
 
 from .attitude import tilt_error_deg
 
-PRIORS = ("zero", "previous", "truth")
 AXES = ("x", "y", "z")
 
 
@@ -78,10 +77,6 @@ class MethodTrack:
     seconds: list[float] = field(default_factory=list)
 
 
-def to_grey(image: np.ndarray) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(image)).float().div_(255.0)[None, None]
-
-
 def velocity_over_distance(t_cam2: np.ndarray, world_R_cam2: np.ndarray, dt: np.ndarray) -> np.ndarray:
     """``-world_R_cam2 t / Δt``: the distance-scaled world velocity a translation stands for (1/s)."""
     return -np.einsum("nij,nj->ni", world_R_cam2, t_cam2) / dt[:, None]
@@ -90,19 +85,18 @@ def velocity_over_distance(t_cam2: np.ndarray, world_R_cam2: np.ndarray, dt: np.
 def run_flight(
     sequence: Sequence,
     cam_R_world_est: np.ndarray,
-    methods: dict[str, Callable],
+    methods: dict[str, Method],
     target: Intrinsics,
-    prior: str = "zero",
+    prior: Prior | str = Prior.ZERO,
     frames: tuple[int, int | None, int] = (0, None, 1),
-    equalize: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Every method on every consecutive pair of the chosen frames.
 
     Args:
         cam_R_world_est: ``(N, 3, 3)`` the attitude source's camera orientation at every frame.
-        methods: name -> ``(img1, img2 (1, 1, H, W) float, uint8 pair (img1_u8, img2_u8), pose (1, 8), K) -> (t (3,),
-            ok)``.
+        methods: name -> a :class:`~posenet_lab.methods.Method`, given each pair (batch 1, with its ground truth
+            where the flight has it) and its input pose.
         target: the network camera the frames are resampled into.
         frames: ``(start, stop, step)`` over the frame indices.
 
@@ -110,15 +104,14 @@ def run_flight(
         ``first``, ``second`` (frame indices of each pair), ``dt``, ``pose_input`` ``(P, 8)``, ``tracks`` (per method)
         and ``truth`` (:class:`PairTruth` or ``None``).
     """
-    if prior not in PRIORS:
-        raise ValueError(f"prior={prior!r} is unknown; expected one of {list(PRIORS)}")
+    prior = Prior.parse(prior)
     indices = np.arange(len(sequence.frames))[slice(*frames)]
     if len(indices) < 2:
         raise SequenceError(f"frames={list(frames)} leaves {len(indices)} frame(s) of {sequence.name!r}; a pair "
                             "needs two")
     first, second = indices[:-1], indices[1:]
     truth = pair_truth(sequence, first, second)
-    if prior == "truth" and truth is None:
+    if prior is Prior.TRUTH and truth is None:
         raise SequenceError(f"prior=truth needs ground truth; sequence {sequence.name!r} has none")
     resample = Resampler(sequence.camera, target)
     K = np.array([[target.fx, 0, target.cx], [0, target.fy, target.cy], [0, 0, 1.0]])
@@ -130,24 +123,24 @@ def run_flight(
     t_frames = sequence.frames.t
     for i, (a, b) in enumerate(zip(first, second)):
         image2 = resample(sequence.frames[int(b)])
-        pair_u8 = (cv2.equalizeHist(image1), cv2.equalizeHist(image2)) if equalize else (image1, image2)
+        pair = Pair.from_u8(image1, image2, K, None if truth is None else truth.t_cam2[i])
         base = homo8_from_rotations(R_est[a], R_est[b])
         for name, method in methods.items():
             pose = base.clone()
-            if prior == "truth":
+            if prior is Prior.TRUTH:
                 pose[5:] = torch.as_tensor(truth.t_cam2[i])
-            elif prior == "previous" and previous_t[name] is not None and i > 0:
+            elif prior is Prior.PREVIOUS and previous_t[name] is not None and i > 0:
                 a0 = first[i - 1]
                 cam_b_R_cam_a = R_est[b] @ R_est[a].T
                 n_a = plane_normal_in_camera(base[:2])
                 ratio = (t_frames[b] - t_frames[a]) / (t_frames[a] - t_frames[a0])
                 pose[5:] = propagate_translation(torch.as_tensor(previous_t[name]), cam_b_R_cam_a, n_a, ratio)
             start = time.perf_counter()
-            t_cam2, ok = method(to_grey(image1), to_grey(image2), pair_u8, pose[None].float(), K)
+            estimate = method.estimate(pair, pose[None].float())
             tracks[name].seconds.append(time.perf_counter() - start)
-            tracks[name].t_cam2.append(np.asarray(t_cam2, dtype=np.float64).reshape(3))
-            tracks[name].failed.append(not ok)
-            previous_t[name] = tracks[name].t_cam2[-1] if ok else None
+            tracks[name].t_cam2.append(np.asarray(estimate.t, dtype=np.float64).reshape(3))
+            tracks[name].failed.append(not bool(estimate.ok[0]))
+            previous_t[name] = tracks[name].t_cam2[-1] if not tracks[name].failed[-1] else None
             if name == next(iter(methods)):
                 poses.append(pose.numpy())
         image1 = image2

@@ -4,7 +4,7 @@ distance-scaled translation whose prior comes from the filter's own state.
 
 - :mod:`.model`: process and measurement models with analytic Jacobians;
 - :mod:`.filter`: the EKF (``filterpy``) with gated updates;
-- :mod:`.measurements`: the vision measurements (``network`` from its exported form, ``sift``, ``none``);
+- :mod:`.measurements`: the vision measurements: any method of :mod:`posenet_lab.methods`, or ``none``;
 - :mod:`.estimator`: the filter along a recorded sequence; :mod:`.metrics`: its scores (``evo``) and files;
 - :mod:`.drag`: identifying the drag coefficient; :mod:`.closed_loop`: flying a simulated quadrotor on the VIO.
 
@@ -13,8 +13,8 @@ distance-scaled translation whose prior comes from the filter's own state.
 
 from .estimator import VioSettings, VioTrack, run_estimator
 from .filter import DragVIO, NoiseSettings
-from .measurements import MEASUREMENTS, VioError
+from .measurements import VioError
 from .model import DragModel, PairGeometry
 
-__all__ = ["MEASUREMENTS", "DragModel", "DragVIO", "NoiseSettings", "PairGeometry", "VioError", "VioSettings",
+__all__ = ["DragModel", "DragVIO", "NoiseSettings", "PairGeometry", "VioError", "VioSettings",
            "VioTrack", "run_estimator"]

@@ -36,13 +36,13 @@ from data_gen.fly import all_render_poses, make_renderer, simulate
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import is_number
+from posenet_lab.methods import MethodError, MethodSettings
 from posenet_lab.runs import resolve_run
-from posenet_lab.flight.run import to_grey
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
 
 from .estimator import VioSettings
 from .filter import DragVIO
-from .measurements import MEASUREMENTS, Context, Pair, VioError
+from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_top_view, write_tum
 from .model import GRAVITY, DragModel, PairGeometry
 from .run import CONF, settings_from
@@ -130,13 +130,24 @@ def closed_loop(cfg: DictConfig) -> dict:
     sim = simulate(fly_cfg, check_out=False)  # validates the flight, vehicle, sensors and camera settings
     plan = sim.plan
     out = Path(cfg.out) if cfg.out else (run_dir or Path("outputs")) / "vio" / "closed_loop" / str(cfg.flight.name)
-    context = Context(run_dir, cfg, out / "work", K=plan.camera.matrix())
-    measure = MEASUREMENTS.get(str(cfg.measurement))(context)
-    if context.image_hw != (plan.camera.height, plan.camera.width) or not np.allclose(context.K, plan.camera.matrix()):
-        raise VioError(f"the network takes {context.image_hw[1]}x{context.image_hw[0]} images "
-                       f"with K={context.K.tolist()}"
+    try:
+        names = measurement_names(cfg.measurement, [])
+        method_settings = MethodSettings.from_config(cfg, run_dir, out / "work")
+    except MethodError as error:
+        raise VioError(str(error)) from None
+    method = build_vision(names[0], method_settings)
+    if needs_truth(method):
+        raise VioError("measurement=oracle needs ground-truth pairs, which the closed loop does not give; use network, "
+                       "a feature method or none")
+    camera = getattr(method, "camera", None)
+    K = np.asarray(plan.camera.matrix(), dtype=np.float64)
+    if camera is not None and ((camera.height, camera.width) != (plan.camera.height, plan.camera.width)
+                               or not np.allclose(camera.matrix().numpy(), K)):
+        raise VioError(f"the network takes {camera.width}x{camera.height} images with K={camera.matrix().tolist()}"
                        f", the simulated camera is {plan.camera.width}x{plan.camera.height} (euroc.*): set euroc.* to "
                        "the network's camera")
+    measure = None if method is None else measure_with(method, K,
+                                                        str(cfg.vio.get("network_sigma", "predicted")) == "predicted")
     textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
     floor, renderer = make_renderer(plan, all_render_poses(plan), textures)
 
@@ -146,7 +157,8 @@ def closed_loop(cfg: DictConfig) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     metrics = {"flight": str(cfg.flight.name), "duration_s": float(cfg.duration_s), "measurement": str(cfg.measurement),
                "vehicle_drag_per_s": float(cfg.vehicle.drag_per_s), "vio": OmegaConf.to_container(cfg.vio),
-               "controller": controller_cfg, **context.provenance}
+               "controller": controller_cfg,
+               "provenance": {names[0]: method.provenance} if method is not None and method.provenance else {}}
     for name, result in runs.items():
         metrics[f"{name}_in_the_loop"] = result["metrics"]
         write_tum(out / f"{name}_in_the_loop_true.tum", result["t"], result["p"], result["R"])
@@ -262,7 +274,7 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
                 prior = ekf.predict_translation(geometry)
                 pose = homo8_from_rotations(torch.as_tensor(cam_R_world), torch.as_tensor(previous[1]),
                                             torch.as_tensor(prior))[None]
-                t_net, sigma, ok = measure(Pair(to_grey(image), to_grey(previous[0]), image, previous[0]), pose)
+                t_net, sigma, ok = measure(image, previous[0], pose)
                 if ok:
                     ekf.update_translation(str(cfg.measurement), t_net, geometry, sigma)
                 else:

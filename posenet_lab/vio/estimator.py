@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from posenet_lab.flight.run import to_grey
+from posenet_lab.flight.run import pair_truth
 from posenet_lab.geometry.frames import homo8_from_rotations
 from posenet_lab.sequences import Sequence
 
 from .filter import DragVIO, NoiseSettings
-from .measurements import Pair, VioError
+from .measurements import VioError
 from .model import DragModel, PairGeometry, camera_height, camera_mean_velocity_body
 
 INITS = ("rest", "truth")
@@ -78,14 +78,17 @@ def run_estimator(
     resample: Callable[[np.ndarray], np.ndarray] | None = None,
     frames: tuple[int, int | None] = (0, None),
     progress: Callable[[int, int], None] | None = None,
+    with_truth: bool = False,
 ) -> VioTrack:
     """Run the filter along ``sequence``.
 
     Args:
         world_R_imu: ``(N, 3, 3)`` the attitude filter's estimate at the IMU samples' times.
-        measure: a vision measurement (:mod:`posenet_lab.vio.measurements`), or ``None`` for IMU and range alone.
+        measure: a vision measurement (:func:`posenet_lab.vio.measurements.measure_with`), or ``None`` for IMU and
+            range alone.
         resample: frame -> the network camera's uint8 image (needed with a measurement).
         frames: ``(start, stop)`` frame indices to process.
+        with_truth: give the measurement each pair's ground-truth translation (the ``oracle`` needs it).
     """
     check_inputs(sequence, f"measurement={name}")
     imu, ranges = sequence.imu, sequence.range_finder
@@ -97,6 +100,10 @@ def run_estimator(
     if len(chosen) < 2:
         raise VioError(f"frames={list(frames)} leaves {len(chosen)} frame(s) of {sequence.name!r} inside the IMU's "
                        f"time span ({imu.t[0]:.3f}..{imu.t[-1]:.3f} s); the VIO needs two")
+    if with_truth and sequence.ground_truth is None:
+        raise VioError(f"measurement=oracle needs ground truth; sequence {sequence.name!r} has none")
+    # The pairs are (current, previous) chosen frames: image 1 is the later one.
+    t_true = pair_truth(sequence, chosen[1:], chosen[:-1]).t_cam2 if with_truth else None
     cam_R_body = sequence.cam_R_imu
     body_p_cam = sequence.imu_p_cam
     model = DragModel(settings.drag_per_s)
@@ -146,9 +153,9 @@ def run_estimator(
                 if measure is not None:
                     pose = homo8_from_rotations(torch.as_tensor(cam_R_world), torch.as_tensor(previous[1]),
                                                 torch.as_tensor(prior))[None]
-                    pair = Pair(to_grey(image), to_grey(previous[0]), image, previous[0])
                     tick = clock()
-                    meas, sigma, ok = measure(pair, pose)
+                    meas, sigma, ok = measure(image, previous[0], pose,
+                                              None if t_true is None else t_true[k_frame - 1])
                     seconds = clock() - tick
                     tick = clock()
                     if ok:

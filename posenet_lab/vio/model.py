@@ -2,7 +2,7 @@
 
 State ``x = [u, v, w, h]``: the IMU's velocity in the body frame (front-right-down, m/s) and its height above the
 floor (m). The attitude ``world_R_body`` comes from the attitude filter (Madgwick) and enters as a known input, as in
-the paper's estimator. World z points down (``CONVENTIONS.md``), so the height falls as the world z velocity rises.
+the paper's estimator. World z points down (``docs/conventions.md``), so the height falls as the world z velocity rises.
 
 Process (Abeywardena et al. 2013, "Improved state estimation in quadrotor MAVs: a novel drift-free velocity
 estimator"): the rotors drag the body by ``-k`` times its velocity in the body's x-y plane, thrust is along body z,

@@ -8,6 +8,7 @@ update counts; time per frame), ``<estimator>.tum`` (estimated IMU pose) and ``g
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from pathlib import Path
@@ -21,14 +22,14 @@ from posenet_lab.cli import reports_errors
 from posenet_lab.configs import is_number
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.geometry import Intrinsics
-from posenet_lab.registry import UnknownEntryError
+from posenet_lab.methods import MethodError, MethodSettings, camera_of
 from posenet_lab.runs import resolve_run
 from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 
 from .estimator import INITS, VioSettings, check_inputs, run_estimator
 from .filter import NoiseSettings
-from .measurements import EXPORTED_FILES, MEASUREMENTS, Context, VioError
+from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_tracks, track_metrics, truth_at, write_states, write_tum
 
 log = logging.getLogger(__name__)
@@ -61,8 +62,6 @@ def settings_from(cfg: DictConfig) -> VioSettings:
         raise VioError(f"vio.init={node.init!r} is unknown; expected one of {list(INITS)}")
     if str(node.get("network_sigma", "predicted")) not in ("predicted", "constant"):
         raise VioError(f"vio.network_sigma={node.network_sigma!r} must be predicted or constant")
-    if str(node.backend) not in EXPORTED_FILES:
-        raise VioError(f"vio.backend={node.backend!r} is unknown; expected one of {list(EXPORTED_FILES)}")
     unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
     if unknown:
         raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; "
@@ -73,21 +72,14 @@ def settings_from(cfg: DictConfig) -> VioSettings:
                        float(node.init_height_std))
 
 
-def estimator_names(cfg: DictConfig) -> list[str]:
-    baselines = [cfg.baselines] if isinstance(cfg.baselines, str) else list(cfg.baselines or [])
-    names = list(dict.fromkeys([str(cfg.measurement), *map(str, baselines)]))
-    for name in names:
-        try:
-            MEASUREMENTS.get(name)
-        except UnknownEntryError as error:
-            raise VioError(str(error)) from None
-    return names
-
-
 def vio(cfg: DictConfig) -> dict:
     """Check every setting and input, run every estimator, write the results; returns ``metrics.json``'s content."""
-    names = estimator_names(cfg)
+    names = measurement_names(cfg.measurement, cfg.baselines)
     settings = settings_from(cfg)
+    try:
+        method_settings = MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
+        raise VioError(str(error)) from None
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
     run_dir = resolve_run(cfg.run)
     if "network" in names and run_dir is None:
@@ -97,13 +89,13 @@ def vio(cfg: DictConfig) -> dict:
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
     check_inputs(sequence, "the VIO")
     out = Path(cfg.out) if cfg.out else (run_dir if run_dir else Path("outputs")) / "vio" / sequence.name
-    context = Context(run_dir, cfg, out / "work", K=Intrinsics().matrix().numpy())
-    measures = {}
-    for name in sorted(names, key=lambda n: n != "network"):  # the network first: it sets the camera
-        measures[name] = MEASUREMENTS.get(name)(context)
-    K = context.K
-    target = Intrinsics(fx=float(K[0, 0]), fy=float(K[1, 1]), cx=float(K[0, 2]), cy=float(K[1, 2]),
-                        width=context.image_hw[1], height=context.image_hw[0])
+    method_settings = dataclasses.replace(method_settings, run=run_dir, workdir=out / "work")
+    visions = {name: build_vision(name, method_settings) for name in sorted(names, key=lambda n: n != "network")}
+    target = camera_of({n: m for n, m in visions.items() if m is not None}, Intrinsics())
+    use_sigma = str(cfg.vio.get("network_sigma", "predicted")) == "predicted"
+    measures = {n: None if m is None else measure_with(m, target.matrix().numpy(), use_sigma)
+                for n, m in visions.items()}
+    provenance = vision_provenance(visions, use_sigma)
     resample = Resampler(sequence.camera, target)
 
     estimate = attitude_source.estimate(sequence)
@@ -112,12 +104,13 @@ def vio(cfg: DictConfig) -> dict:
     for name in names:
         bar = tqdm(total=len(sequence.frames), desc=name, unit="frame", disable=not cfg.get("progress", True))
         tracks[name] = run_estimator(name, sequence, world_R_imu, measures[name], settings, resample, frames,
-                                     progress=lambda done, total: bar.update(1))
+                                     progress=lambda done, total: bar.update(1),
+                                     with_truth=needs_truth(visions[name]))
         bar.close()
 
     metrics = {"sequence": str(sequence.source), "name": sequence.name, "format": sequence.format,
                "attitude": str(cfg.attitude), "settings": OmegaConf.to_container(cfg.vio, resolve=True),
-               "frame_interval_ms": float(np.median(np.diff(sequence.frames.t)) * 1e3), **context.provenance}
+               "frame_interval_ms": float(np.median(np.diff(sequence.frames.t)) * 1e3), "provenance": provenance}
     for name, track in tracks.items():
         metrics[name] = track_metrics(track, sequence)
     out.mkdir(parents=True, exist_ok=True)
@@ -142,6 +135,19 @@ def vio(cfg: DictConfig) -> dict:
                      f"drift {m['drift_percent']:.2f} %  APE {m['ape_rmse_m']:.3f} m")
         print(line)
     return metrics
+
+
+def vision_provenance(visions: dict, use_sigma: bool) -> dict:
+    """What ran each vision measurement (the network's run, checkpoint, file and noise), for ``metrics.json``."""
+    out = {}
+    for name, method in visions.items():
+        if method is not None and method.provenance:
+            entry = dict(method.provenance)
+            if name == "network":
+                entry["measurement_noise"] = ("predicted sigma" if use_sigma and "sigma" in method.output_names
+                                              else "vio.noise.translation")
+            out[name] = entry
+    return out
 
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")  # absolute: main() is called from posenet_lab.vio.__main__
