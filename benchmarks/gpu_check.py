@@ -234,7 +234,7 @@ def _cell(value, key: str, digits: int = 0) -> str:
 
 
 def report(results: dict) -> str:
-    """The table for the README (samples/s; peak GiB in brackets on a GPU; a compiled step's compilation)."""
+    """The table for docs/measurements.md (samples/s; peak GiB in brackets on a GPU; a compiled step's compilation)."""
     keys = sorted({k for row in results["rows"].values() for k in row["train"]},
                   key=lambda k: (int(k.split("_b")[1]), MODES.index(k.split("_b")[0])))
     lines = [f"device: {results['device']} (torch {results['torch']})",

@@ -20,7 +20,8 @@ progress: true
 vehicle:
   # Linear rotor drag over mass (1/s): the accelerometer's x and y read -drag_per_s times the body velocity, which
   # makes velocity observable from the IMU (posenet_lab.vio). 0 gives a drag-free vehicle (the flights of the
-  # README's Tables V and VI). Identify a real vehicle's with python -m posenet_lab.vio.drag sequence=DIR.
+  # Tables V and VI in docs/measurements.md). Identify a real vehicle's with
+  # python -m posenet_lab.vio.drag sequence=DIR.
   drag_per_s: 0.3
 
 camera_timing:
@@ -66,9 +67,9 @@ limits:                      # feasibility checks of the trajectory, before any 
 euroc:
   width: 320
   height: 224
-  intrinsics: {fx: 159.5, fy: 159.5, cx: 159.5, cy: 111.5}   # the network camera (CONVENTIONS.md)
+  intrinsics: {fx: 159.5, fy: 159.5, cx: 159.5, cy: 111.5}   # the network camera (docs/conventions.md)
 
-uzh_fpv:                     # the published UZH-FPV indoor-45 cam0 (Kalibr camchain), FLIGHTS.md
+uzh_fpv:                     # the published UZH-FPV indoor-45 cam0 (Kalibr camchain)
   width: 640
   height: 480
   intrinsics: [275.46015578667294, 274.9948095922592, 315.958384100568, 242.7123497822731]

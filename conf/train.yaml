@@ -29,16 +29,11 @@ train_only: null           # train only the parameters under these names, e.g. [
                            # on a trained network (python -m posenet_lab.train ... init_from=RUN_DIR train_only=[scale_head])
 test: true                 # evaluate the best checkpoint on the test split after fitting
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)
-keep_freed_memory: true    # glibc's malloc keeps freed memory for the next step instead of mapping it afresh: steps
-                           # without page faults, 10-20 % faster on a 2-core CPU (posenet_lab/allocator.py)
-space_to_depth: true       # strided first layers of few channels train as stride-1 convolutions of pixel_unshuffle'd
-                           # input (posenet_lab/models/layers.py; the same sums): 2x faster on an AVX2 CPU, slower on
-                           # an AVX-512 one (7x7/4 layer of 1 channel, batch 32, forward + backward: 10.2 ms against
-                           # 5.8 plain), where false is faster. Inference and export always run the plain convolution
-channels_last: false       # the network's weights (and so its activations) in channels-last memory format, the layout
-                           # GPU tensor-core convolutions prefer; no steady gain on a 2-core CPU (docs/measurements.md: -15 % to +6 %
-                           # per row and run). gpu_paper sets it
+keep_freed_memory: true    # glibc keeps freed memory for the next step: no page faults (posenet_lab/allocator.py)
+space_to_depth: true       # strided first layers train as stride-1 convolutions of pixel_unshuffle'd input: faster on
+                           # AVX2 CPUs (false may be faster on AVX-512); inference and export run the plain convolution
+channels_last: false       # channels-last weights and activations, as GPU tensor cores prefer (gpu_paper sets it)
 compile:                   # torch.compile of the training step's network and loss (posenet_lab/training/compiled.py);
-  enabled: false           # on a 2-core CPU it does not pay (README, "Compiled training step"); make gpu-check prints
-  backend: inductor        # what it gives on a GPU. eager / aot_eager: the same graphs run as captured (no codegen)
+  enabled: false           # does not pay on a 2-core CPU (docs/measurements.md); make gpu-check measures it on a GPU
+  backend: inductor        # eager / aot_eager: the same graphs run as captured (no codegen)
   mode: null               # inductor's: null, reduce-overhead (CUDA graphs), max-autotune, max-autotune-no-cudagraphs

@@ -1,4 +1,4 @@
-"""The simulated camera's motion (paper section II-C, ``shared/spec/CONVENTIONS.md``).
+"""The simulated camera's motion (paper section II-C, ``docs/conventions.md``).
 
 Per pair we draw an initial attitude, a distance-scaled velocity in the heading frame (the world frame rotated
 by the current yaw) and body rates, both constant over the pair, and integrate with forward Euler at ``dt``.

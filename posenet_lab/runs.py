@@ -341,7 +341,7 @@ IO_OUTPUTS = {
     "sigma": "(B, 3) float32: the predicted standard deviation of each axis of t (the uncertainty head's; a "
              "filter's measurement variance is sigma^2)",
 }
-CONVENTIONS = "shared/spec/CONVENTIONS.md: world x north, y east, z down; camera z the optical axis"
+CONVENTIONS = "docs/conventions.md: world x north, y east, z down; camera z the optical axis"
 
 
 def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None = None) -> dict:

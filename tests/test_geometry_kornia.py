@@ -7,7 +7,7 @@ Conventions matched here (read from both docstrings):
   destination* pixel homography and samples at ``M⁻¹ p``. So ``M = src_H_dst⁻¹``. Both put pixel centres at
   integer coordinates, sample bilinearly with ``align_corners=True`` and read zeros outside.
 - Rotations: our ``euler_to_rotation(roll, pitch, yaw)`` is the *passive* ``cam_R_world = R_x R_y R_z``
-  (CONVENTIONS.md); kornia's ``quaternion_from_euler(roll, pitch, yaw)`` is the *active* ``R_z(yaw) R_y(pitch)
+  (docs/conventions.md); kornia's ``quaternion_from_euler(roll, pitch, yaw)`` is the *active* ``R_z(yaw) R_y(pitch)
   R_x(roll)`` (w-first Hamilton quaternions). Each passive elementary matrix is the transpose of the active one, so
   ``cam_R_world = kornia_R.T`` for the same three angles (kornia's matrix is ``world_R_cam``).
 
@@ -224,7 +224,7 @@ def test_euler_to_rotation_is_the_transpose_of_kornias_zyx_rotation():
     euler = random_euler(500, generator, pitch_limit=math.pi)  # any angles, also outside the canonical ranges
     torch.testing.assert_close(euler_to_rotation(euler), kornia_world_R_cam(euler).transpose(-1, -2),
                                rtol=0, atol=1e-14)
-    # The elementary matrices of CONVENTIONS.md, one angle at a time.
+    # The elementary matrices of docs/conventions.md, one angle at a time.
     angle = torch.tensor(0.3, dtype=torch.float64)
     c, s = torch.cos(angle), torch.sin(angle)
     elementary = {

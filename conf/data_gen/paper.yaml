@@ -1,4 +1,4 @@
-# The paper's training envelope (section II-C; shared/spec/CONVENTIONS.md).
+# The paper's training envelope (section II-C; docs/conventions.md).
 name: paper
 split_sizes: {train: 82172, val: 9948, test: 30565}
 

@@ -1,7 +1,7 @@
 # @package _global_
 # The largest run that fits about one hour on the 2-core development machine (generation included):
 # 20,000 / 2,000 / 2,000 pairs of the paper's envelope, the paper's best feature-pyramid network (Table II
-# row 6), supervised on mid-exposure labels, 10 epochs with a shortened schedule. Results are in the README.
+# row 6), supervised on mid-exposure labels, 10 epochs with a shortened schedule. Figures: docs/measurements.md.
 defaults:
   - override /data: paper
   - override /model: table2_row6

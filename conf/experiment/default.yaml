@@ -1,6 +1,6 @@
 # @package _global_
 # The recipe of a run that names no experiment: `python -m posenet_lab.train model=pyramid4 loss=photometric`
-# trains in minutes on a laptop's CPU and learns (README, "Self-supervised training"). The paper's own protocol
+# trains in minutes on a laptop's CPU and learns (docs/training.md). The paper's own protocol
 # (Adam at 2e-4, halved after epochs 5, 10, 15, 20 of 25) is that of every experiment=paper/* row, which replaces
 # this one, as does any other experiment=...
 defaults:

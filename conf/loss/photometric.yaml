@@ -1,6 +1,6 @@
 # Self-supervised, coarse to fine: the paper's Charbonnier of the photometric error over valid pixels, summed over
 # the levels of a Gaussian pyramid of both images, so the loss keeps falling towards the truth from as far as the
-# motion reaches (README, "Self-supervised training"). loss=photometric_paper is the paper's exact form.
+# motion reaches (docs/self_supervised.md). loss=photometric_paper is the paper's exact form.
 _target_: posenet_lab.losses.PhotometricLoss
 weights: multistage   # multistage: [0.3, 0.7], [0.2, 0.3, 0.5], [0.1, 0.2, 0.3, 0.4]; endpoint: last block; or a list
 alpha: 0.5

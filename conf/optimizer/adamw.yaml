@@ -4,8 +4,7 @@ _partial_: true
 lr: 2.0e-4
 betas: [0.9, 0.999]
 weight_decay: 0.01
-fused: null        # true: torch's one-kernel update (CPU and CUDA; a CPU step of Table II row 6's 1.3 M weights
-                   # 0.9 against 4.2 ms, other rounding); null: torch's choice (foreach)
+fused: null        # true: torch's one-kernel update (faster, other rounding); null: torch's choice (foreach)
 warmup_steps: 0    # linear warm-up of the learning rate over the first N optimizer steps (0: none)
 warmup_pairs: 0    # or over the first N training pairs: ceil(N / global batch) steps, the same data at any batch
 lr_scaling: none          # lr is for a global batch of reference_batch_size; at another: linear | sqrt | none

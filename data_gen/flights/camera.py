@@ -56,7 +56,7 @@ def cam_T_body(camera: str, lever_arm_m) -> np.ndarray:
 
 
 def camera_poses(position: np.ndarray, world_R_body: np.ndarray, cam_T_imu: np.ndarray) -> np.ndarray:
-    """``(N, 6)`` camera pose rows ``[roll, pitch, yaw, x, y, z]`` (``CONVENTIONS.md``) of body states."""
+    """``(N, 6)`` camera pose rows ``[roll, pitch, yaw, x, y, z]`` (``docs/conventions.md``) of body states."""
     cam_R_imu = cam_T_imu[:3, :3]
     imu_p_cam = -cam_R_imu.T @ cam_T_imu[:3, 3]
     cam_R_world = cam_R_imu @ world_R_body.transpose(0, 2, 1)

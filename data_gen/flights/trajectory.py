@@ -1,6 +1,6 @@
 """A quadrotor-consistent flight: analytic position, attitude from the required thrust, body rates.
 
-World frame as everywhere in the project (``CONVENTIONS.md``): x north, y east, z down, floor ``z = 0``; the body
+World frame as everywhere in the project (``docs/conventions.md``): x north, y east, z down, floor ``z = 0``; the body
 frame is front-right-down (FRD) and its origin is the IMU. A flight preset (``conf/flight/*.yaml``) gives
 
     p(t) = [origin_x, origin_y, -height_m] + sum of terms,

@@ -1,4 +1,4 @@
-"""The single source of truth for frames, homographies and warping (``shared/spec/CONVENTIONS.md``).
+"""The single source of truth for frames, homographies and warping (``docs/conventions.md``).
 
 Used by the data generator, the networks, the losses and the evaluation alike.
 """

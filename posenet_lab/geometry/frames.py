@@ -1,4 +1,4 @@
-"""Conversions from the conventions real datasets use into the project's (``CONVENTIONS.md``).
+"""Conversions from the conventions real datasets use into the project's (``docs/conventions.md``).
 
 The project: world x north, y east, z down (gravity); rotations named ``a_R_b`` map coordinates in frame ``b``
 to frame ``a``; quaternions are w-first (Hamilton) and ``quaternion_to_rotation(q)`` is the ``parent_R_child``

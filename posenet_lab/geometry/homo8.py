@@ -1,4 +1,4 @@
-"""Named parts of the ``homo8`` vector (``CONVENTIONS.md``), so that no module slices it by position.
+"""Named parts of the ``homo8`` vector (``docs/conventions.md``), so that no module slices it by position.
 
 ``homo8 (..., 8) = [roll1, pitch1, roll_rel, pitch_rel, yaw_rel, tx, ty, tz]``:
 

@@ -1,6 +1,6 @@
 """Euler angles and rotation matrices in the project's Z-Y-X convention.
 
-Frames (see ``shared/spec/CONVENTIONS.md``): world x north, y east, z down; the camera's z axis is its optical
+Frames (see ``docs/conventions.md``): world x north, y east, z down; the camera's z axis is its optical
 axis. An attitude ``(roll, pitch, yaw)`` gives the rotation from world to camera
 
     cam_R_world = R_x(roll) @ R_y(pitch) @ R_z(yaw)

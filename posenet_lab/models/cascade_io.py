@@ -70,7 +70,7 @@ def check_pair(img1: Tensor, img2: Tensor, pose: Tensor, image_hw: tuple[int, in
         if not image.is_floating_point():
             raise ValueError(f"{name} must be a float tensor with values in [0, 1], got dtype {image.dtype}")
     if pose.dim() != 2 or pose.shape[1] != 8:
-        raise ValueError(f"pose must have shape (B, 8) (homo8, see CONVENTIONS.md), got {tuple(pose.shape)}")
+        raise ValueError(f"pose must have shape (B, 8) (homo8, see docs/conventions.md), got {tuple(pose.shape)}")
     if not torch.jit.is_tracing():  # sizes are tensors in a TorchScript trace
         torch._check(img1.shape[0] == img2.shape[0], lambda: "img1 and img2 must have the same batch size")
         torch._check(img1.shape[0] == pose.shape[0], lambda: "img1 and pose must have the same batch size")

@@ -1,6 +1,6 @@
 """The cascaded ICSTN pose network (paper section III): plain, image-pyramid and feature-pyramid variants.
 
-Input ``img1, img2 (B, 1, H, W)`` in [0, 1] and ``pose (B, 8)`` homo8 (``CONVENTIONS.md``): camera 1's tilt, the
+Input ``img1, img2 (B, 1, H, W)`` in [0, 1] and ``pose (B, 8)`` homo8 (``docs/conventions.md``): camera 1's tilt, the
 relative rotation ``cam2_R_cam1`` and the initial translation ``t_cam2`` (zeros, or a prior). Block ``k`` sees
 image 1 beside image 2 warped into camera 1 by ``cam2_R_cam1 + t nᵀ`` with the translation so far (for
 ``k = 1`` that is the derotation, plus the prior), at its pyramid scale, and predicts an increment in camera 1's

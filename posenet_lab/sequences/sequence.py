@@ -1,6 +1,6 @@
 """One type for a flight, whatever it was read from: :class:`Sequence`.
 
-Every reader returns one and converts, once, into the project's conventions (``CONVENTIONS.md``):
+Every reader returns one and converts, once, into the project's conventions (``docs/conventions.md``):
 
 - times in seconds on the IMU's clock (camera times shifted by Kalibr's ``timeshift_cam_imu``:
   ``t_imu = t_cam + shift``);

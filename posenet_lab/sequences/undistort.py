@@ -8,7 +8,7 @@ camera, as the paper did for its UZH-FPV flights (``rotation=None``: no rectifyi
 stays in the image). Each frame is then one ``cv2.remap``: distortion removal and resampling happen in a single
 bilinear interpolation, never twice.
 
-Conventions (those of OpenCV and of ``CONVENTIONS.md``):
+Conventions (those of OpenCV and of ``docs/conventions.md``):
 
 - pixel centres lie at integer coordinates: pixel ``(u, v)`` (column, row) is the point ``u, v`` and an image
   ``W`` wide spans ``-0.5 .. W - 0.5``; the target's principal point ``cx = (W - 1) / 2`` is its centre;

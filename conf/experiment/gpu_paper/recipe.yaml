@@ -7,9 +7,8 @@
 #   - the stored set held on the GPU as uint8 (data.cache=device: about 12 GB for 82k pairs), no loader workers;
 #   - bf16 autocast for the convolutions (the geometry stays float32) on GPUs with bf16 arithmetic (compute
 #     capability 8.0+), float32 on older ones (posenet_lab/precision.py); weights and activations channels-last.
-# Unmeasured: no GPU was lent to the session that wrote it (issue 14); `make gpu-check` prints the rates to expect,
-# among them the compiled step's: where it pays, add compile.enabled=true (and compile.mode=reduce-overhead for CUDA
-# graphs), left off here because no GPU measurement says it does.
+# Unmeasured on a GPU so far; `make gpu-check` prints the rates to expect. Where the compiled step pays, add
+# compile.enabled=true (and compile.mode=reduce-overhead for CUDA graphs).
 channels_last: true   # the layout of cuDNN's tensor-core convolutions (as make gpu-check measures the rows)
 data:
   batch_size: 256
@@ -22,5 +21,5 @@ optimizer:
 trainer:
   accelerator: gpu
   precision: ${bf16_where_native:${.accelerator}}
-  benchmark: true  # cuDNN times its algorithms once for the fixed input size and keeps the fastest (unmeasured here)
+  benchmark: true  # cuDNN picks the fastest algorithms once for the fixed input size
   log_every_n_steps: 50
