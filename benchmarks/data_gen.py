@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from data_gen.config import identity, validate
-from data_gen.generate import generate, open_output
+from data_gen.pipeline import generate, open_output
 from data_gen.pairs import PairGenerator, generate_in_worker, init_worker
 from data_gen.textures import build_texture_source
 from posenet_lab.configs import compose as compose_config

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from hydra.utils import instantiate
 
-from data_gen.generate import generate
+from data_gen.pipeline import generate
 from posenet_lab.baselines import FeatureBaseline, available
 from posenet_lab.configs import compose
 from posenet_lab.data import PairDataset

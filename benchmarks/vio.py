@@ -25,7 +25,7 @@ from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 from posenet_lab.vio.estimator import run_estimator
 from posenet_lab.vio.measurements import measure_with
-from posenet_lab.vio.run import settings_from
+from posenet_lab.vio.estimator import settings_from
 
 WARMUP = 10
 

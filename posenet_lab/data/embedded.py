@@ -8,7 +8,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from data_gen.config import identity, validate
-from data_gen.generate import generate
+from data_gen.pipeline import generate
 from data_gen.store import DatasetError, open_native
 from posenet_lab.configs import compose
 

@@ -19,6 +19,21 @@ class Intrinsics:
 
     The default is the paper's camera: 320 x 224, 90° horizontal field of view,
     ``fx = fy = cx = (W - 1) / 2 = 159.5``, ``cy = (H - 1) / 2 = 111.5``.
+
+    Args:
+        fx, fy: focal lengths in pixels (positive).
+        cx, cy: principal point in pixels, within 5 % of the image centre ``((W - 1) / 2, (H - 1) / 2)`` (a point
+            further off is refused as intrinsics written for another image size: ``ValueError``).
+        width, height: image size in pixels (at least 2).
+
+    Example:
+        >>> camera = Intrinsics()
+        >>> camera.fx, camera.cx, camera.cy, camera.width, camera.height
+        (159.5, 159.5, 111.5, 320, 224)
+        >>> Intrinsics(width=64, height=48)
+        Traceback (most recent call last):
+            ...
+        ValueError: intrinsics.cx=159.5 does not match the image size 64x48: expected within 5% ...
     """
 
     fx: float = (IMAGE_WIDTH - 1) / 2
@@ -47,7 +62,19 @@ class Intrinsics:
                 )
 
     def matrix(self, dtype: torch.dtype = torch.float64, device: torch.device | str | None = None) -> Tensor:
-        """``(3, 3)`` camera matrix ``K``."""
+        """The camera matrix ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``.
+
+        Args:
+            dtype: dtype of the matrix.
+            device: device of the matrix.
+
+        Returns:
+            ``(3, 3)`` camera matrix ``K``.
+
+        Example:
+            >>> Intrinsics(fx=31.5, fy=31.5, cx=31.5, cy=23.5, width=64, height=48).matrix().tolist()
+            [[31.5, 0.0, 31.5], [0.0, 31.5, 23.5], [0.0, 0.0, 1.0]]
+        """
         return torch.tensor(
             [[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]], dtype=dtype, device=device
         )
@@ -63,6 +90,13 @@ def pixel_homography(norm_H: Tensor, K_dst: Tensor, K_src: Tensor | None = None)
 
     Returns:
         ``(..., 3, 3)`` pixel homography, e.g. ``cam2_Hpix_cam1``: pixel ``[u, v, 1]`` of image 1 -> image 2.
+
+    Example:
+        >>> K = Intrinsics().matrix()
+        >>> norm_H = torch.eye(3, dtype=torch.float64)
+        >>> norm_H[0, 2] = 0.1  # a shift of 0.1 in normalized x: 0.1 fx = 15.95 pixels
+        >>> pixel_homography(norm_H, K).round(decimals=4).tolist()
+        [[1.0, 0.0, 15.95], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
     K_src = K_dst if K_src is None else K_src
     return K_dst.to(norm_H) @ norm_H @ inverse_3x3(K_src.to(norm_H))
@@ -80,6 +114,10 @@ def intrinsics_at_stride(K: Tensor, stride: int) -> Tensor:
 
     Returns:
         ``(..., 3, 3)`` intrinsics of the feature map.
+
+    Example:
+        >>> intrinsics_at_stride(Intrinsics().matrix(), 4).tolist()  # the 80 x 56 map of a 320 x 224 image
+        [[39.875, 0.0, 39.875], [0.0, 39.875, 27.875], [0.0, 0.0, 1.0]]
     """
     if int(stride) != stride or stride < 1:
         raise ValueError(f"stride must be a positive integer, got {stride}")

@@ -41,7 +41,18 @@ def _back(x: Tensor, was_numpy: bool):
 
 
 def quaternion_xyzw_to_wxyz(q_xyzw):
-    """``(..., 4)`` ``[qx, qy, qz, qw]`` (ROS, Eigen's coeffs, UZH-FPV) -> ``[qw, qx, qy, qz]``."""
+    """Reorder w-last quaternions (ROS, Eigen's coeffs, UZH-FPV) into the project's w-first ones.
+
+    Args:
+        q_xyzw: ``(..., 4)`` ``[qx, qy, qz, qw]``, a numpy array or a tensor.
+
+    Returns:
+        ``(..., 4)`` ``[qw, qx, qy, qz]``, of the input's kind (numpy in, numpy out).
+
+    Example:
+        >>> quaternion_xyzw_to_wxyz(np.array([0.0, 0.0, 0.6, 0.8])).tolist()
+        [0.8, 0.0, 0.0, 0.6]
+    """
     q, was_numpy = _as_tensor(q_xyzw)
     if q.shape[-1] != 4:
         raise ValueError(f"quaternions must have shape (..., 4), got {tuple(q.shape)}")
@@ -49,8 +60,20 @@ def quaternion_xyzw_to_wxyz(q_xyzw):
 
 
 def quaternion_to_rotation(q_wxyz):
-    """``(..., 4)`` unit quaternion ``[w, x, y, z]`` (normalised here) -> ``(..., 3, 3)`` rotation ``parent_R_child``
-    of the pose it describes (Hamilton convention: EuRoC's ``q_RS``, ROS's ``orientation``)."""
+    """Rotation matrix ``parent_R_child`` of the pose a w-first quaternion describes (Hamilton convention: EuRoC's
+    ``q_RS``, ROS's ``orientation``).
+
+    Args:
+        q_wxyz: ``(..., 4)`` quaternion ``[w, x, y, z]`` (normalised here; zero length raises ``ValueError``), a
+            numpy array or a tensor.
+
+    Returns:
+        ``(..., 3, 3)`` rotation ``parent_R_child``, of the input's kind (numpy in, numpy out).
+
+    Example:
+        >>> quaternion_to_rotation(np.array([0.0, 0.0, 0.0, 2.0])).tolist()  # a half turn about z
+        [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
+    """
     q, was_numpy = _as_tensor(q_wxyz)
     if q.shape[-1] != 4:
         raise ValueError(f"quaternions must have shape (..., 4), got {tuple(q.shape)}")
@@ -67,7 +90,18 @@ def quaternion_to_rotation(q_wxyz):
 
 
 def rotation_to_quaternion(R):
-    """``(..., 3, 3)`` rotation -> ``(..., 4)`` unit quaternion ``[w, x, y, z]`` with ``w >= 0``."""
+    """Inverse of :func:`quaternion_to_rotation`: the unit quaternion of a rotation matrix (Shepperd's method).
+
+    Args:
+        R: ``(..., 3, 3)`` rotation, a numpy array or a tensor.
+
+    Returns:
+        ``(..., 4)`` unit quaternion ``[w, x, y, z]`` with ``w >= 0``, of the input's kind (numpy in, numpy out).
+
+    Example:
+        >>> rotation_to_quaternion(HALF_TURN_X).tolist()
+        [0.0, 1.0, 0.0, 0.0]
+    """
     m, was_numpy = _as_tensor(R)
     if m.shape[-2:] != (3, 3):
         raise ValueError(f"rotations must have shape (..., 3, 3), got {tuple(m.shape)}")
@@ -101,7 +135,12 @@ def pose_zup_to_ned(position_zup, world_R_body_zup, body_R_project_body=None):
             ``FLU_R_FRD`` for a front-left-up body read as front-right-down); ``None``: the body frame is kept.
 
     Returns:
-        ``position_ned (..., 3)`` and ``world_R_body_ned (..., 3, 3)``.
+        ``position_ned (..., 3)`` and ``world_R_body_ned (..., 3, 3)``, numpy arrays.
+
+    Example:
+        >>> position, rotation = pose_zup_to_ned(np.array([1.0, 2.0, 3.0]), np.eye(3))
+        >>> position.tolist(), rotation.tolist()
+        ([1.0, -2.0, -3.0], [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
     """
     position = np.asarray(position_zup, dtype=np.float64) @ NED_R_ZUP.T
     rotation = NED_R_ZUP @ np.asarray(world_R_body_zup, dtype=np.float64)
@@ -111,8 +150,23 @@ def pose_zup_to_ned(position_zup, world_R_body_zup, body_R_project_body=None):
 
 
 def interpolate_rotations(t_samples: np.ndarray, rotations: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Rotations ``(N, 3, 3)`` at times ``t`` (inside ``t_samples``) from samples ``(M, 3, 3)``: the linear blend of
-    the two neighbours projected back onto the rotations (exact at the samples; fine at IMU and mocap rates)."""
+    """Rotations at times ``t`` from timed samples: the linear blend of the two neighbours projected back onto the
+    rotations (exact at the samples; fine at IMU and mocap rates).
+
+    Args:
+        t_samples: ``(M,)`` increasing sample times (at least 2).
+        rotations: ``(M, 3, 3)`` rotation at each sample time.
+        t: ``(N,)`` (or a scalar) times inside ``t_samples``.
+
+    Returns:
+        ``(N, 3, 3)`` rotations at ``t`` (numpy).
+
+    Example:
+        >>> quarter_turn = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # R_z(90°)
+        >>> R = interpolate_rotations(np.array([0.0, 1.0]), np.stack([np.eye(3), quarter_turn]), 0.5)
+        >>> R.shape, float(np.degrees(np.arctan2(R[0, 0, 1], R[0, 0, 0])).round(6))  # half-way: R_z(45°)
+        ((1, 3, 3), 45.0)
+    """
     t = np.atleast_1d(np.asarray(t, dtype=np.float64))
     hi = np.clip(np.searchsorted(t_samples, t, side="right"), 1, len(t_samples) - 1)
     lo = hi - 1
@@ -126,7 +180,22 @@ def homo8_from_rotations(cam1_R_world: Tensor, cam2_R_world: Tensor, t_cam2: Ten
 
     camera 1's tilt (roll and pitch of ``cam1_R_world``; yaw is not observable and not needed), the Z-Y-X
     Euler angles of ``cam2_R_cam1 = cam2_R_world @ cam1_R_worldᵀ`` and ``t_cam2`` (zeros when ``None``: no
-    prior). Shapes ``(..., 3, 3)`` -> ``(..., 8)``.
+    prior).
+
+    Args:
+        cam1_R_world: ``(..., 3, 3)`` attitude of camera 1 (world -> camera 1).
+        cam2_R_world: ``(..., 3, 3)`` attitude of camera 2 (world -> camera 2).
+        t_cam2: ``(..., 3)`` translation prior, or ``None`` for zeros.
+
+    Returns:
+        ``(..., 8)`` homo8 ``[roll1, pitch1, roll_rel, pitch_rel, yaw_rel, tx, ty, tz]``.
+
+    Example:
+        >>> from posenet_lab.geometry import euler_to_rotation
+        >>> cam1_R_world = euler_to_rotation(torch.tensor([0.2, -0.1, 0.5], dtype=torch.float64))
+        >>> cam2_R_cam1 = euler_to_rotation(torch.tensor([0.01, 0.02, 0.03], dtype=torch.float64))
+        >>> homo8_from_rotations(cam1_R_world, cam2_R_cam1 @ cam1_R_world).round(decimals=4).tolist()
+        [0.2, -0.1, 0.01, 0.02, 0.03, 0.0, 0.0, 0.0]
     """
     cam2_R_cam1 = cam2_R_world @ cam1_R_world.transpose(-1, -2)
     tilt = rotation_to_euler(cam1_R_world)[..., :2]

@@ -25,44 +25,124 @@ def _check(homo8: Tensor) -> None:
 
 
 def homo8_tilt(homo8: Tensor) -> Tensor:
-    """``(..., 2)`` camera 1's roll and pitch."""
+    """Camera 1's roll and pitch: the tilt part of a homo8 vector.
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors.
+
+    Returns:
+        ``(..., 2)`` roll and pitch of camera 1 (rad), a view of ``homo8``.
+
+    Example:
+        >>> homo8_tilt(torch.arange(8.0)).tolist()
+        [0.0, 1.0]
+    """
     _check(homo8)
     return homo8[..., TILT]
 
 
 def homo8_rotation(homo8: Tensor) -> Tensor:
-    """``(..., 3)`` Z-Y-X Euler angles ``[roll, pitch, yaw]`` of ``cam2_R_cam1``."""
+    """The relative rotation part of a homo8 vector.
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors.
+
+    Returns:
+        ``(..., 3)`` Z-Y-X Euler angles ``[roll, pitch, yaw]`` of ``cam2_R_cam1`` (rad), a view of ``homo8``.
+
+    Example:
+        >>> homo8_rotation(torch.arange(8.0)).tolist()
+        [2.0, 3.0, 4.0]
+    """
     _check(homo8)
     return homo8[..., ROTATION]
 
 
 def homo8_attitude(homo8: Tensor) -> Tensor:
-    """``(..., 5)`` tilt and relative rotation (the IMU's part of a network input)."""
+    """Tilt and relative rotation: the IMU's part of a network input.
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors.
+
+    Returns:
+        ``(..., 5)`` ``[roll1, pitch1, roll_rel, pitch_rel, yaw_rel]``, a view of ``homo8``.
+
+    Example:
+        >>> homo8_attitude(torch.arange(8.0)).tolist()
+        [0.0, 1.0, 2.0, 3.0, 4.0]
+    """
     _check(homo8)
     return homo8[..., ATTITUDE]
 
 
 def homo8_translation(homo8: Tensor) -> Tensor:
-    """``(..., 3)`` distance-scaled ``t_cam2``."""
+    """The translation part of a homo8 vector: the network's target, or in its input the prior.
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors.
+
+    Returns:
+        ``(..., 3)`` distance-scaled ``t_cam2``, a view of ``homo8``.
+
+    Example:
+        >>> homo8_translation(torch.arange(8.0)).tolist()
+        [5.0, 6.0, 7.0]
+    """
     _check(homo8)
     return homo8[..., TRANSLATION]
 
 
 def make_homo8(tilt: Tensor, rotation: Tensor, translation: Tensor | None = None) -> Tensor:
-    """``(..., 8)`` from its parts; ``translation`` ``None`` gives zeros (no prior)."""
+    """A homo8 vector from its parts.
+
+    Args:
+        tilt: ``(..., 2)`` camera 1's roll and pitch.
+        rotation: ``(..., 3)`` Z-Y-X Euler angles of ``cam2_R_cam1``.
+        translation: ``(..., 3)`` ``t_cam2``; ``None`` gives zeros (no prior).
+
+    Returns:
+        ``(..., 8)`` ``[roll1, pitch1, roll_rel, pitch_rel, yaw_rel, tx, ty, tz]``.
+
+    Example:
+        >>> make_homo8(torch.tensor([0.5, -0.25]), torch.tensor([0.0, 0.0, 1.5])).tolist()
+        [0.5, -0.25, 0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
+    """
     if translation is None:
         translation = torch.zeros(*rotation.shape[:-1], 3, dtype=rotation.dtype, device=rotation.device)
     return torch.cat([tilt, rotation, translation], dim=-1)
 
 
 def with_translation(homo8: Tensor, translation: Tensor) -> Tensor:
-    """A copy of ``homo8`` whose translation is ``translation`` (``(..., 3)``; e.g. a prior pose)."""
+    """A copy of ``homo8`` whose translation is ``translation`` (e.g. a prior pose).
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors.
+        translation: ``(..., 3)`` or ``(3,)`` (broadcast) the new translation, cast to ``homo8``'s dtype.
+
+    Returns:
+        ``(..., 8)`` the attitude of ``homo8`` and ``translation``.
+
+    Example:
+        >>> with_translation(torch.zeros(2, 8), torch.tensor([0.5, 0.0, -0.25])).tolist()
+        [[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, -0.25], [0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, -0.25]]
+    """
     _check(homo8)
     return torch.cat([homo8[..., ATTITUDE], translation.to(homo8.dtype).expand_as(homo8[..., TRANSLATION])], dim=-1)
 
 
 def without_prior(homo8: Tensor) -> Tensor:
-    """The network input of a pair when no prior pose is given: the attitude, zero translation (a copy)."""
+    """The network input of a pair when no prior pose is given: the attitude, zero translation (a copy).
+
+    Args:
+        homo8: ``(..., 8)`` homo8 vectors (e.g. the ground truth).
+
+    Returns:
+        ``(..., 8)`` the attitude of ``homo8`` and a zero translation.
+
+    Example:
+        >>> without_prior(torch.arange(8.0)).tolist()
+        [0.0, 1.0, 2.0, 3.0, 4.0, 0.0, 0.0, 0.0]
+    """
     _check(homo8)
     return with_translation(homo8, torch.zeros_like(homo8[..., TRANSLATION]))
 

@@ -21,21 +21,19 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
-from scipy.spatial.transform import Rotation
 
 from data_gen import render
-from data_gen.flights import camera as cam
-from data_gen.fly import all_render_poses, make_renderer, simulate
+from data_gen.flights.quadrotor import Body, Controller, render_poses
+from data_gen.flights.simulator import all_render_poses, make_renderer, simulate
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
-from posenet_lab.configs import is_number
+from posenet_lab.configs import CONF_DIR, is_number
 from posenet_lab.methods import MethodError, MethodSettings
 from posenet_lab.runs import resolve_run
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
@@ -45,70 +43,13 @@ from .filter import DragVIO
 from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_top_view, write_tum
 from .model import GRAVITY, DragModel, PairGeometry
-from .run import CONF, settings_from
+from .estimator import settings_from
 
 STATES = ("vio", "truth")
 
 
 class Diverged(VioError):
     """The closed loop left its limits (the message says which, when and by how much)."""
-
-
-def attitude_from(z_b: np.ndarray, yaw: float) -> np.ndarray:
-    """``world_R_body`` with body down axis ``z_b`` and Z-Y-X yaw ``yaw`` (as the flight simulator builds it)."""
-    y_c = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
-    x_b = np.cross(y_c, z_b)
-    x_b /= np.linalg.norm(x_b)
-    return np.stack([x_b, np.cross(z_b, x_b), z_b], axis=1)
-
-
-@dataclass
-class Controller:
-    """PID on position with velocity feedback and drag compensation (``controller.*``)."""
-
-    kp: float = 4.0
-    kd: float = 3.0
-    ki: float = 0.5
-    max_tilt_deg: float = 40.0
-    attitude_time_constant_s: float = 0.04
-    integral: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    def command(self, dt: float, p: np.ndarray, v: np.ndarray, p_ref: np.ndarray, v_ref: np.ndarray,
-                a_ref: np.ndarray, yaw_ref: float, drag: float) -> tuple[float, np.ndarray]:
-        """Thrust over mass (m/s²) and the commanded ``world_R_body``."""
-        error = p_ref - p
-        self.integral = np.clip(self.integral + dt * error, -1.0, 1.0)
-        a_cmd = a_ref + self.kp * error + self.kd * (v_ref - v) + self.ki * self.integral
-        w = GRAVITY - a_cmd - drag * v  # = T z_b - k (z_b . v) z_b (see data_gen.flights.trajectory)
-        if w[2] < 1.0:
-            w = np.array([w[0], w[1], 1.0])
-        tilt = np.arctan2(np.hypot(w[0], w[1]), w[2])
-        limit = np.radians(self.max_tilt_deg)
-        if tilt > limit:
-            scale = np.tan(limit) * w[2] / np.hypot(w[0], w[1])
-            w = np.array([w[0] * scale, w[1] * scale, w[2]])
-        z_b = w / np.linalg.norm(w)
-        return float(np.linalg.norm(w) + drag * z_b @ v), attitude_from(z_b, yaw_ref)
-
-
-@dataclass
-class Body:
-    """The simulated quadrotor's true state (world z down, body FRD)."""
-
-    p: np.ndarray
-    v: np.ndarray
-    R: np.ndarray
-    omega: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    def step(self, dt: float, thrust: float, R_cmd: np.ndarray, drag: float, tau: float) -> np.ndarray:
-        """Advance by ``dt``; returns the acceleration (world) used."""
-        self.omega = Rotation.from_matrix(self.R.T @ R_cmd).as_rotvec() / tau
-        z_b = self.R[:, 2]
-        a = GRAVITY - thrust * z_b - drag * (self.v - (z_b @ self.v) * z_b)
-        self.p = self.p + dt * self.v + 0.5 * dt * dt * a
-        self.v = self.v + dt * a
-        self.R = self.R @ Rotation.from_rotvec(self.omega * dt).as_matrix()
-        return a
 
 
 def closed_loop(cfg: DictConfig) -> dict:
@@ -306,15 +247,6 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
     return result
 
 
-def render_poses(pose_log: list, times: np.ndarray, cam_T_body: np.ndarray) -> np.ndarray:
-    """Camera pose rows at ``times`` from the logged body poses (nearest logged sample at or after each time)."""
-    t_log = np.array([entry[0] for entry in pose_log])
-    index = np.clip(np.searchsorted(t_log, times - 1e-9), 0, len(t_log) - 1)
-    position = np.stack([pose_log[j][1] for j in index])
-    world_R_body = np.stack([pose_log[j][2] for j in index])
-    return cam.camera_poses(position, world_R_body, cam_T_body)
-
-
 def plot_tracking(path: Path, runs: dict) -> Path:
     import matplotlib
 
@@ -335,7 +267,7 @@ def plot_tracking(path: Path, runs: dict) -> Path:
     return path
 
 
-@hydra.main(version_base="1.3", config_path=CONF, config_name="vio_closed_loop")
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="vio_closed_loop")
 @reports_errors
 def main(cfg: DictConfig) -> None:
     closed_loop(cfg)

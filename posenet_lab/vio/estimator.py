@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
+from omegaconf import DictConfig, OmegaConf
 
+from posenet_lab.configs import is_number
 from posenet_lab.flight.run import pair_truth
 from posenet_lab.geometry.frames import homo8_from_rotations
 from posenet_lab.sequences import Sequence
@@ -57,6 +59,43 @@ class VioTrack:
     measurement_s: np.ndarray      # (F,) seconds in the vision measurement (network or SIFT) per frame
     filter_s: np.ndarray           # (F,) seconds in the filter since the previous frame
     counts: dict = field(default_factory=dict)
+
+
+def settings_from(cfg: DictConfig) -> VioSettings:
+    """``vio.*`` as :class:`VioSettings`, every number checked (the message names the setting)."""
+    node = cfg.vio
+    translation = node.noise.get("translation")
+    if OmegaConf.is_list(translation):
+        if len(translation) != 3:
+            raise VioError(f"vio.noise.translation={list(translation)} must be one number or three (x, y, z)")
+        values = {f"noise.translation[{i}]": v for i, v in enumerate(translation)}
+    else:
+        values = {"noise.translation": translation}
+    for key in ("drag_per_s", "init_velocity_std", "init_height_std", "gate_probability",
+                *(f"noise.{k}" for k in node.noise if k != "translation")):
+        values[key] = OmegaConf.select(node, key)
+    for key, value in values.items():
+        if not is_number(value) or value < 0:
+            raise VioError(f"vio.{key}={value!r} must be a number >= 0")
+    if not 0 < float(node.gate_probability) <= 1:
+        raise VioError(f"vio.gate_probability={node.gate_probability} must lie in (0, 1]")
+    for key in ("init_velocity_std", "init_height_std", "noise.accel", "noise.range",
+                *(k for k in values if k.startswith("noise.translation"))):
+        if float(values.get(key, OmegaConf.select(node, key))) <= 0:
+            raise VioError(f"vio.{key}={values.get(key, OmegaConf.select(node, key))} must be positive (a zero "
+                           "variance is a measurement the filter cannot weigh)")
+    if str(node.init) not in INITS:
+        raise VioError(f"vio.init={node.init!r} is unknown; expected one of {list(INITS)}")
+    if str(node.get("network_sigma", "predicted")) not in ("predicted", "constant"):
+        raise VioError(f"vio.network_sigma={node.network_sigma!r} must be predicted or constant")
+    unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
+    if unknown:
+        raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; "
+                       f"expected {list(NoiseSettings.__dataclass_fields__)}")
+    noise = {k: (tuple(float(x) for x in v) if OmegaConf.is_list(v) else float(v)) for k, v in node.noise.items()}
+    return VioSettings(float(node.drag_per_s), NoiseSettings(**noise),
+                       float(node.gate_probability), str(node.init), float(node.init_velocity_std),
+                       float(node.init_height_std))
 
 
 def check_inputs(sequence: Sequence, needs: str) -> None:
@@ -209,4 +248,4 @@ def initial_state(sequence: Sequence, world_R_imu: np.ndarray, t0: float,
     return np.array([0.0, 0.0, 0.0, ranges.distance[j] * world_R_imu[2, 2]]), P0
 
 
-__all__ = ["INITS", "VioSettings", "VioTrack", "check_inputs", "initial_state", "run_estimator"]
+__all__ = ["INITS", "VioSettings", "VioTrack", "check_inputs", "initial_state", "run_estimator", "settings_from"]

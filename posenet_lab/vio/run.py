@@ -19,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from posenet_lab.cli import reports_errors
-from posenet_lab.configs import is_number
+from posenet_lab.configs import CONF_DIR
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.methods import MethodError, MethodSettings, camera_of
@@ -27,49 +27,11 @@ from posenet_lab.runs import resolve_run
 from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 
-from .estimator import INITS, VioSettings, check_inputs, run_estimator
-from .filter import NoiseSettings
+from .estimator import check_inputs, run_estimator, settings_from
 from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_tracks, track_metrics, truth_at, write_states, write_tum
 
 log = logging.getLogger(__name__)
-
-
-def settings_from(cfg: DictConfig) -> VioSettings:
-    """``vio.*`` as :class:`VioSettings`, every number checked (the message names the setting)."""
-    node = cfg.vio
-    translation = node.noise.get("translation")
-    if OmegaConf.is_list(translation):
-        if len(translation) != 3:
-            raise VioError(f"vio.noise.translation={list(translation)} must be one number or three (x, y, z)")
-        values = {f"noise.translation[{i}]": v for i, v in enumerate(translation)}
-    else:
-        values = {"noise.translation": translation}
-    for key in ("drag_per_s", "init_velocity_std", "init_height_std", "gate_probability",
-                *(f"noise.{k}" for k in node.noise if k != "translation")):
-        values[key] = OmegaConf.select(node, key)
-    for key, value in values.items():
-        if not is_number(value) or value < 0:
-            raise VioError(f"vio.{key}={value!r} must be a number >= 0")
-    if not 0 < float(node.gate_probability) <= 1:
-        raise VioError(f"vio.gate_probability={node.gate_probability} must lie in (0, 1]")
-    for key in ("init_velocity_std", "init_height_std", "noise.accel", "noise.range",
-                *(k for k in values if k.startswith("noise.translation"))):
-        if float(values.get(key, OmegaConf.select(node, key))) <= 0:
-            raise VioError(f"vio.{key}={values.get(key, OmegaConf.select(node, key))} must be positive (a zero "
-                           "variance is a measurement the filter cannot weigh)")
-    if str(node.init) not in INITS:
-        raise VioError(f"vio.init={node.init!r} is unknown; expected one of {list(INITS)}")
-    if str(node.get("network_sigma", "predicted")) not in ("predicted", "constant"):
-        raise VioError(f"vio.network_sigma={node.network_sigma!r} must be predicted or constant")
-    unknown = set(node.noise) - set(NoiseSettings.__dataclass_fields__)
-    if unknown:
-        raise VioError(f"vio.noise has unknown entries {sorted(unknown)}; "
-                       f"expected {list(NoiseSettings.__dataclass_fields__)}")
-    noise = {k: (tuple(float(x) for x in v) if OmegaConf.is_list(v) else float(v)) for k, v in node.noise.items()}
-    return VioSettings(float(node.drag_per_s), NoiseSettings(**noise),
-                       float(node.gate_probability), str(node.init), float(node.init_velocity_std),
-                       float(node.init_height_std))
 
 
 def vio(cfg: DictConfig) -> dict:
@@ -150,10 +112,9 @@ def vision_provenance(visions: dict, use_sigma: bool) -> dict:
     return out
 
 
-CONF = str(Path(__file__).resolve().parents[2] / "conf")  # absolute: main() is called from posenet_lab.vio.__main__
 
 
-@hydra.main(version_base="1.3", config_path=CONF, config_name="vio")
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="vio")
 @reports_errors
 def main(cfg: DictConfig) -> None:
     vio(cfg)
