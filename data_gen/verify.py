@@ -39,7 +39,8 @@ def verify(root: str | Path) -> list[str]:
     return problems
 
 
-def main(argv: list[str]) -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     options, _ = parse_options(argv, "python -m data_gen.verify root=DIR", allowed={"root"}, required={"root"})
     try:
         problems = verify(options["root"])

@@ -16,7 +16,8 @@ from posenet_lab.cli import parse_options
 from posenet_lab.runs import RunError, export_network, load_network, pack_pretrained, resolve_run
 
 
-def main(argv: list[str]) -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     options, _ = parse_options(argv, "python -m posenet_lab.export run=RUN_DIR [ckpt=best|last|calibrated|PATH] "
                                "[out=DIR] [pack=NAME]", allowed={"run", "ckpt", "out", "pack"}, required={"run"})
     try:

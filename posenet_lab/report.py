@@ -219,7 +219,8 @@ def markdown_to_html(markdown: str, plots: list[str]) -> str:
            f"</style></head><body>{''.join(body)}</body></html>\n"
 
 
-def main(argv: list[str]) -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     options, _ = parse_options(argv, "python -m posenet_lab.report runs=DIR[,DIR...] out=DIR",
                                allowed={"runs", "out"}, required={"runs", "out"})
     paths = [Path(p.strip()) for p in options["runs"].strip("[]").split(",") if p.strip()]

@@ -57,7 +57,8 @@ def markdown_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str]) -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     options, overrides = parse_options(argv, "python -m posenet_lab.summary model=<name|all> [out=FILE.json]",
                                        allowed={"model", "out"}, passthrough="model.")
     name = options.get("model", "icstn3")

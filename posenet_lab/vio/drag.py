@@ -39,7 +39,8 @@ def identify_drag(sequence: Sequence) -> dict:
             "samples": int(inside.sum())}
 
 
-def main(argv: list[str]) -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     from posenet_lab.cli import parse_options
 
     usage = "python -m posenet_lab.vio.drag sequence=DIR [sequence_format=auto]"

@@ -1,0 +1,107 @@
+"""The shape of the repository: every app is a console script, no module imports an app, the conventions and the
+prose stay inside the project."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import re
+from pathlib import Path
+
+import pytest
+
+tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("posenet_lab", "data_gen")
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def package_modules() -> dict[str, Path]:
+    return {module_name(p): p for package in PACKAGES for p in sorted((ROOT / package).rglob("*.py"))}
+
+
+def console_scripts() -> dict[str, str]:
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    return {name: target for name, target in scripts.items()}
+
+
+def app_modules() -> set[str]:
+    """The modules with a ``main`` an app runs: those of the console scripts."""
+    return {target.split(":")[0] for target in console_scripts().values()}
+
+
+def imported_modules(path: Path, name: str) -> set[str]:
+    """Every module ``path`` imports, anywhere in it (relative imports resolved, ``from X import y`` as ``X`` and
+    ``X.y``)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                base = ".".join(anchor + ([base] if base else []))
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names)
+    return found
+
+
+def test_every_app_is_a_console_script_that_imports():
+    modules = package_modules()
+    with_main = {name for name, path in modules.items()
+                 if re.search(r"^def main\(", path.read_text(), flags=re.M) and not name.endswith("cli")}
+    assert with_main == app_modules()
+    for script, target in console_scripts().items():
+        module, function = target.split(":")
+        assert callable(getattr(importlib.import_module(module), function)), script
+
+
+def test_no_module_imports_an_app():
+    apps = app_modules()
+    shims = {"posenet_lab.vio.__main__": {"posenet_lab.vio.run"}}  # python -m posenet_lab.vio
+    offenders = {}
+    for name, path in package_modules().items():
+        reached = (imported_modules(path, name) & apps) - {name} - shims.get(name, set())
+        if reached:
+            offenders[name] = sorted(reached)
+    assert not offenders, f"modules importing an app: {offenders}"
+
+
+def test_the_import_scan_sees_relative_and_nested_imports(tmp_path):
+    path = tmp_path / "example.py"
+    path.write_text("def f():\n    from .run import main\n    from .. import fly\n    import data_gen.fly\n")
+    found = imported_modules(path, "posenet_lab.vio.example")
+    assert {"posenet_lab.vio.run", "posenet_lab.fly", "data_gen.fly"} <= found
+
+
+SESSION_PROSE = re.compile(
+    r"\b(this|that|a|an|the|one|each|every|previous|earlier|later|next|last|first|second|third|fourth|fifth|sixth"
+    r"|seventh|eighth|ninth|tenth|current)\s+sessions?\b|\bsessions?\s+(before|after|ago|earlier)\b", re.I)
+
+
+def text_files() -> list[Path]:
+    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "conf").rglob("*.yaml"))]
+    for folder in (*PACKAGES, "benchmarks", "tests"):
+        files += sorted((ROOT / folder).rglob("*.py")) + sorted((ROOT / folder).rglob("*.md"))
+    return [f for f in files if f.resolve() != Path(__file__).resolve()]
+
+
+@pytest.mark.parametrize("pattern,where", [(SESSION_PROSE, "prose about sessions"),
+                                           (re.compile(r"shared/spec|CONVENTIONS\.md"), "a path outside the repo")])
+def test_the_repository_speaks_of_the_project_alone(pattern, where):
+    hits = [f"{f.relative_to(ROOT)}:{i}: {line.strip()[:80]}" for f in text_files()
+            for i, line in enumerate(f.read_text(errors="replace").splitlines(), 1) if pattern.search(line)]
+    assert not hits, f"{where}: {hits[:10]}"
+    assert SESSION_PROSE.search("as a fourth session found") and not SESSION_PROSE.search('scope="session"')
+
+
+def test_the_conventions_live_in_the_repository():
+    text = (ROOT / "docs" / "conventions.md").read_text()
+    assert "homo8" in text and "t_cam2" in text
