@@ -32,6 +32,7 @@ from posenet_lab.geometry import (
 )
 from posenet_lab.geometry.frames import homo8_from_rotations
 from posenet_lab.methods import Method, Pair, Prior
+from posenet_lab.metrics.velocity import AxisRMSE, velocity_over_distance_truth
 from posenet_lab.sequences import Sequence, SequenceError
 from posenet_lab.sequences.undistort import Resampler
 
@@ -63,8 +64,7 @@ def pair_truth(sequence: Sequence, first: np.ndarray, second: np.ndarray) -> Pai
                             f"{sequence.floor_z}): set sequence.settings.floor_z to the floor's height")
     d1 = height[first][:, None]
     t_cam2 = np.einsum("nij,nj->ni", cam_R_world[second], centres[first] - centres[second]) / d1
-    dt = (t[second] - t[first])[:, None]
-    v_over_d = (centres[second] - centres[first]) / (dt * d1)
+    v_over_d = velocity_over_distance_truth(centres[first], centres[second], t[second] - t[first], height[first])
     return PairTruth(t_cam2, v_over_d, cam_R_world[second].transpose(0, 2, 1), height[first])
 
 
@@ -166,10 +166,9 @@ def flight_metrics(result: dict, world_R_cam2: np.ndarray) -> dict:
                  "frames_per_s": float(len(track.seconds[1:]) / max(sum(track.seconds[1:]), 1e-12))
                  if len(track.seconds) > 1 else None}
         if truth is not None:
-            error = v - truth.v_over_d
-            rmse = np.sqrt(np.mean(error**2, axis=0))
-            entry.update({f"rmse_v_over_d_{axis}": float(r) for axis, r in zip(AXES, rmse)})
-            entry["rmse_v_over_d"] = float(rmse.mean())
+            metric = AxisRMSE("v_over_d")
+            metric.process_data(v, truth.v_over_d)
+            entry.update(metric.get_all_statistics())
             entry["rmse_t"] = np.sqrt(np.mean((t_cam2 - truth.t_cam2) ** 2, axis=0)).tolist()
         out[name] = entry
     return out

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from posenet_lab.geometry.frames import rotation_to_quaternion
+from posenet_lab.metrics.velocity import AxisRMSE, velocity_over_distance_truth
 from posenet_lab.sequences import Sequence
 
 from .estimator import VioTrack
@@ -68,17 +69,11 @@ def track_metrics(track: VioTrack, sequence: Sequence) -> dict:
         return out
     truth = truth_at(sequence, track.t)
     world_v = np.einsum("nij,nj->ni", truth["world_R_imu"], track.state[:, :3])
-    velocity_rmse = np.sqrt(np.mean((world_v - truth["velocity"]) ** 2, axis=0))
-    out.update({f"rmse_velocity_m_s_{a}": float(r) for a, r in zip(AXES, velocity_rmse)})
-    out["rmse_velocity_m_s"] = float(velocity_rmse.mean())
-    # Table V: the mean camera velocity over (k-1, k] over camera k-1's height.
-    dt = np.diff(track.t)
-    v_over_d_true = np.diff(truth["centres"], axis=0) / (dt * truth["camera_height"][:-1])[:, None]
-    camera_v = np.einsum("nij,nj->ni", truth["world_R_imu"][1:], track.camera_velocity_body[1:])
-    v_over_d = camera_v / track.camera_height[:-1, None]
-    v_rmse = np.sqrt(np.mean((v_over_d - v_over_d_true) ** 2, axis=0))
-    out.update({f"rmse_v_over_d_{a}": float(r) for a, r in zip(AXES, v_rmse)})
-    out["rmse_v_over_d"] = float(v_rmse.mean())
+    for name, estimate, reference in [("velocity_m_s", world_v, truth["velocity"]),
+                                      ("v_over_d", *table_v(track, truth))]:
+        metric = AxisRMSE(name)
+        metric.process_data(estimate, reference)
+        out.update(metric.get_all_statistics())
     out["rmse_height_m"] = float(np.sqrt(np.mean((track.state[:, 3] - truth["height"]) ** 2)))
     error = track.position - truth["position"]
     flown = float(np.linalg.norm(np.diff(truth["position"], axis=0), axis=1).sum())
@@ -89,6 +84,15 @@ def track_metrics(track: VioTrack, sequence: Sequence) -> dict:
     out.update(evo_errors(track.t, truth["position"], truth["world_R_imu"], track.position, track.world_R_body,
                           max(1, int(round(fps)))))
     return out
+
+
+def table_v(track: VioTrack, truth: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's Table V quantity, estimated and true: the camera's mean world velocity over ``(k-1, k]`` over
+    camera ``k-1``'s height, ``(F - 1, 3)`` each."""
+    v_over_d_true = velocity_over_distance_truth(truth["centres"][:-1], truth["centres"][1:], np.diff(track.t),
+                                                 truth["camera_height"][:-1])
+    camera_v = np.einsum("nij,nj->ni", truth["world_R_imu"][1:], track.camera_velocity_body[1:])
+    return camera_v / track.camera_height[:-1, None], v_over_d_true
 
 
 def write_tum(path: Path, t: np.ndarray, position: np.ndarray, world_R_body: np.ndarray) -> None:
