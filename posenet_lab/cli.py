@@ -14,7 +14,7 @@ import functools
 import os
 from collections.abc import Callable
 
-from posenet_lab.runs import RunError
+from posenet_lab.errors import RunError
 
 # FloatingPointError: training's NonFiniteLossError (a loss that became NaN or inf, with the step and a remedy).
 FORESEEN = (ValueError, RunError, FileNotFoundError, FileExistsError, NotADirectoryError, FloatingPointError)

@@ -25,6 +25,7 @@ from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 from torch import nn
 
+from posenet_lab.errors import RunError
 from posenet_lab.models.export import (
     export_onnx,
     export_program,
@@ -41,10 +42,6 @@ PRETRAINED_PREFIX = "pretrained/"
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"  # shipped: <name>/config.yaml, weights.pt, manifest.json, README
 PRETRAINED_WEIGHTS = "weights.pt"
 PRETRAINED_RUNS = Path("outputs/runs/pretrained")
-
-
-class RunError(RuntimeError):
-    """A run folder without what is needed (config, checkpoint) or with a corrupt checkpoint."""
 
 
 def pretrained_names() -> list[str]:
