@@ -1,5 +1,5 @@
 # python -m posenet_lab.fly run=RUN_DIR sequence=DIR [attitude=madgwick|truth] [prior=zero|previous|truth]
-#   [backend=torch|onnx|torch_export|inductor] ["baselines=[sift,orb]"] [equalize=true]
+#   [backend=torch|torchscript|onnx|torch_export|inductor] ["baselines=[sift,orb]"] [equalize=true]
 defaults:
   - methods: default     # run, ckpt, backend, baselines, equalize, max_matches, ransac, seed
   - _self_
