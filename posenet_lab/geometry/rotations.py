@@ -33,6 +33,12 @@ def euler_to_rotation(euler_rpy: Tensor) -> Tensor:
 
     Returns:
         ``(..., 3, 3)`` matrix ``cam_R_world``; ``x_cam = cam_R_world @ x_world`` for a direction vector.
+
+    Example:
+        >>> cam_R_world = euler_to_rotation(torch.tensor([0.0, 0.0, torch.pi / 2], dtype=torch.float64))
+        >>> north = torch.tensor([1.0, 0.0, 0.0], dtype=torch.float64)
+        >>> (cam_R_world @ north).round(decimals=4).tolist()  # yawed a quarter turn east: north is camera -y
+        [0.0, -1.0, 0.0]
     """
     _check_last_dim(euler_rpy, 3, "euler_rpy")
     c = torch.cos(euler_rpy)
@@ -48,9 +54,20 @@ def euler_to_rotation(euler_rpy: Tensor) -> Tensor:
 
 
 def rotation_to_euler(cam_R_world: Tensor) -> Tensor:
-    """Inverse of :func:`euler_to_rotation`: ``(..., 3, 3)`` -> ``(..., 3)`` roll, pitch, yaw.
+    """Inverse of :func:`euler_to_rotation`: the Z-Y-X Euler angles of a rotation from world to camera.
 
     Pitch is returned in [-pi/2, pi/2], roll and yaw in (-pi, pi].
+
+    Args:
+        cam_R_world: ``(..., 3, 3)`` rotation matrices.
+
+    Returns:
+        ``(..., 3)`` roll, pitch, yaw in radians.
+
+    Example:
+        >>> euler_rpy = torch.tensor([0.1, -0.2, 3.0], dtype=torch.float64)
+        >>> rotation_to_euler(euler_to_rotation(euler_rpy)).round(decimals=4).tolist()
+        [0.1, -0.2, 3.0]
     """
     _check_matrix(cam_R_world, "cam_R_world")
     r = cam_R_world
@@ -69,6 +86,12 @@ def euler_rates_from_body_rates(euler_rpy: Tensor, body_rates: Tensor) -> Tensor
 
     Returns:
         ``(..., 3)`` time derivatives of roll, pitch, yaw (the standard kinematic matrix; singular at pitch ±90°).
+
+    Example:
+        >>> rolled_90 = torch.tensor([torch.pi / 2, 0.0, 0.0], dtype=torch.float64)
+        >>> body_rates = torch.tensor([0.1, 0.2, 0.3], dtype=torch.float64)
+        >>> euler_rates_from_body_rates(rolled_90, body_rates).round(decimals=4).tolist()
+        [0.1, -0.3, 0.2]
     """
     _check_last_dim(euler_rpy, 3, "euler_rpy")
     _check_last_dim(body_rates, 3, "body_rates")
@@ -84,6 +107,18 @@ def euler_rates_from_trig(sin_roll, cos_roll, tan_pitch, cos_pitch, p, q, r):
 
     Tensors or numpy arrays alike: the same IEEE operations give the same bits in both. A loop of many small steps
     (``data_gen.kinematics``) runs them in numpy, whose calls on a few numbers cost a fraction of torch's.
+
+    Args:
+        sin_roll, cos_roll: sine and cosine of the roll, ``(...)`` tensors, arrays or numbers.
+        tan_pitch, cos_pitch: tangent and cosine of the pitch, the same shape.
+        p, q, r: body rates about the camera's x, y and z axes (rad/s), the same shape.
+
+    Returns:
+        ``(roll_rate, pitch_rate, yaw_rate)``, a tuple of three of the inputs' kind and shape.
+
+    Example:
+        >>> euler_rates_from_trig(0.0, 1.0, 0.0, 1.0, 0.1, 0.2, 0.3)  # level: the body rates themselves
+        (0.1, 0.2, 0.3)
     """
     along = q * sin_roll + r * cos_roll
     return p + along * tan_pitch, q * cos_roll - r * sin_roll, along / cos_pitch
@@ -97,6 +132,10 @@ def plane_normal_in_camera(roll_pitch: Tensor) -> Tensor:
 
     Returns:
         ``(..., 3)`` ``n_cam = cam_R_world @ [0, 0, 1]``.
+
+    Example:
+        >>> plane_normal_in_camera(torch.tensor([0.3, -0.2], dtype=torch.float64)).round(decimals=4).tolist()
+        [0.1987, 0.2896, 0.9363]
     """
     _check_last_dim(roll_pitch, 2, "roll_pitch")
     roll, pitch = roll_pitch.unbind(-1)
@@ -106,7 +145,19 @@ def plane_normal_in_camera(roll_pitch: Tensor) -> Tensor:
 
 
 def tilt_from_plane_normal(n_cam: Tensor) -> Tensor:
-    """Inverse of :func:`plane_normal_in_camera`: unit ``(..., 3)`` normal -> ``(..., 2)`` roll, pitch."""
+    """Inverse of :func:`plane_normal_in_camera`: the camera's roll and pitch from the ground plane's normal.
+
+    Args:
+        n_cam: ``(..., 3)`` unit normal of the ground plane (world +z) in the camera frame.
+
+    Returns:
+        ``(..., 2)`` roll and pitch in radians.
+
+    Example:
+        >>> n_cam = plane_normal_in_camera(torch.tensor([0.3, -0.2], dtype=torch.float64))
+        >>> tilt_from_plane_normal(n_cam).round(decimals=4).tolist()
+        [0.3, -0.2]
+    """
     _check_last_dim(n_cam, 3, "n_cam")
     pitch = -torch.asin(n_cam[..., 0].clamp(-1.0, 1.0))
     roll = torch.atan2(n_cam[..., 1], n_cam[..., 2])
@@ -114,5 +165,17 @@ def tilt_from_plane_normal(n_cam: Tensor) -> Tensor:
 
 
 def wrap_angle(angle: Tensor) -> Tensor:
-    """Wrap angles to [-pi, pi)."""
+    """Wrap angles to [-pi, pi).
+
+    Args:
+        angle: ``(...)`` angles in radians.
+
+    Returns:
+        ``(...)`` the same angles in [-pi, pi) (``pi`` becomes ``-pi``).
+
+    Example:
+        >>> angles = torch.tensor([1.5 * torch.pi, torch.pi, -torch.pi, 0.5], dtype=torch.float64)
+        >>> wrap_angle(angles).round(decimals=4).tolist()
+        [-1.5708, -3.1416, -3.1416, 0.5]
+    """
     return torch.remainder(angle + torch.pi, 2 * torch.pi) - torch.pi

@@ -13,7 +13,19 @@ from torch import Tensor
 
 
 def pixel_grid(height: int, width: int, dtype: torch.dtype = torch.float32, device=None) -> Tensor:
-    """``(H * W, 3)`` homogeneous pixel coordinates ``[u, v, 1]`` in row-major order (row ``v``, column ``u``)."""
+    """Homogeneous coordinates ``[u, v, 1]`` of every pixel of a ``height x width`` image.
+
+    Args:
+        height, width: image size in pixels.
+        dtype, device: of the result.
+
+    Returns:
+        ``(H * W, 3)`` ``[u, v, 1]`` in row-major order (row ``v``, column ``u``).
+
+    Example:
+        >>> pixel_grid(2, 3).tolist()
+        [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0], [2.0, 1.0, 1.0]]
+    """
     v, u = torch.meshgrid(
         torch.arange(height, dtype=dtype, device=device),
         torch.arange(width, dtype=dtype, device=device),
@@ -27,9 +39,15 @@ def transform_pixels(src_H_dst: Tensor, height: int, width: int) -> Tensor:
 
     Args:
         src_H_dst: ``(B, 3, 3)`` pixel homography from destination to source pixels.
+        height, width: destination image size in pixels.
 
     Returns:
         ``(B, H, W, 3)`` homogeneous source coordinates ``(x, y, w)`` before the perspective division.
+
+    Example:
+        >>> zoom_and_shift = torch.tensor([[[2.0, 0.0, 1.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]]])
+        >>> transform_pixels(zoom_and_shift, 2, 3)[0, 1].tolist()  # row v = 1
+        [[1.0, 2.0, 1.0], [3.0, 2.0, 1.0], [5.0, 2.0, 1.0]]
     """
     grid = pixel_grid(height, width, dtype=src_H_dst.dtype, device=src_H_dst.device)
     points = grid @ src_H_dst.transpose(-1, -2)
@@ -116,11 +134,19 @@ def warp_by_homography(
         src: ``(B, C, H_src, W_src)`` images or feature maps (``src.expand(B, ...)`` one image for many warps).
         src_H_dst: ``(B, 3, 3)`` pixel homography from destination pixels to source pixels.
         out_hw: destination size ``(H, W)``; defaults to the source size.
+        eps: smallest homogeneous ``w`` of a sample in front of the camera.
         with_valid: compute the validity mask (``None`` is returned in its place otherwise).
 
     Returns:
         ``warped (B, C, H, W)`` and ``valid (B, 1, H, W)``: 1 where the sample point lies in front of the camera
         and inside the source image, 0 elsewhere (mask these pixels out of photometric losses).
+
+    Example:
+        >>> src = torch.arange(8.0, dtype=torch.float64).reshape(1, 1, 2, 4)
+        >>> one_right = torch.tensor([[[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]], dtype=torch.float64)
+        >>> warped, valid = warp_by_homography(src, one_right)  # pixel u samples src at u + 1
+        >>> warped.round(decimals=4).tolist(), valid.tolist()
+        ([[[[1.0, 2.0, 3.0, 0.0], [5.0, 6.0, 7.0, 0.0]]]], [[[[1.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 0.0]]]])
     """
     if src.dim() != 4:
         raise ValueError(f"src must have shape (B, C, H, W), got {tuple(src.shape)}")
@@ -159,9 +185,15 @@ def motion_flow(dst_H_src: Tensor, height: int, width: int) -> Tensor:
 
     Args:
         dst_H_src: ``(B, 3, 3)`` pixel homography, e.g. from an image's exposure start to its exposure end.
+        height, width: image size in pixels.
 
     Returns:
         ``(B, H, W, 2)`` flow ``(du, dv)`` in pixels.
+
+    Example:
+        >>> zoom_2x = torch.tensor([[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]]])
+        >>> motion_flow(zoom_2x, 2, 3)[0, 1].tolist()  # row v = 1: each pixel moves by (u, v)
+        [[0.0, 1.0], [1.0, 1.0], [2.0, 1.0]]
     """
     xyw = transform_pixels(dst_H_src, height, width)
     grid = pixel_grid(height, width, dtype=dst_H_src.dtype, device=dst_H_src.device).reshape(height, width, 3)

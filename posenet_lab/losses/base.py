@@ -35,6 +35,12 @@ class TrainingBatch:
         homo8_true: ``(B, 8)`` ground truth camera 1 -> camera 2 (labels, where a data set has them).
         pose_input: ``(B, 8)`` what the network is given: the attitude and the initial translation (zeros or a
             prior).
+
+    Example:
+        >>> import torch
+        >>> images = torch.zeros(2, 1, 4, 6)
+        >>> len(TrainingBatch(images, images, torch.zeros(2, 8), torch.zeros(2, 8)))
+        2
     """
 
     img1: Tensor
@@ -48,7 +54,17 @@ class TrainingBatch:
 
 @dataclass
 class LossOutput:
-    """``total``: the scalar to minimise; ``logs``: named scalars logged as ``train/<name>``."""
+    """What a loss returns.
+
+    Attributes:
+        total: the scalar tensor to minimise.
+        logs: named scalar tensors, logged as ``train/<name>``.
+
+    Example:
+        >>> import torch
+        >>> LossOutput(torch.tensor(0.5)).logs
+        {}
+    """
 
     total: Tensor
     logs: dict[str, Tensor] = field(default_factory=dict)
@@ -66,6 +82,20 @@ class Loss(ABC):
         weights: ``multistage`` (the paper's per-block weights), ``endpoint`` (last block only) or one number per
             block.
         alpha, epsilon: the Charbonnier penalty's (the published values 0.5 and 1e-9).
+
+    Example:
+        >>> import torch
+        >>> from posenet_lab.geometry import homo8_translation
+        >>> class MeanAbsolute(Loss):
+        ...     name = "mean_absolute"
+        ...     def stage_losses(self, batch, out):
+        ...         return [(t - homo8_translation(batch.homo8_true)).abs().mean() for t in out.t_cam2]
+        >>> images = torch.zeros(2, 1, 4, 6)
+        >>> batch = TrainingBatch(images, images, torch.zeros(2, 8), torch.zeros(2, 8))
+        >>> out = CascadeOutput(t_cam2=[torch.ones(2, 3), torch.zeros(2, 3)])  # two blocks
+        >>> result = MeanAbsolute(weights=[0.5, 0.5])(batch, out)
+        >>> result.total.item(), sorted(result.logs)
+        (0.5, ['loss_block1', 'loss_block2'])
     """
 
     name: ClassVar[str] = "loss"
@@ -82,7 +112,19 @@ class Loss(ABC):
 
     def bind(self, net: nn.Module) -> None:
         """Check that this loss fits ``net`` (its outputs, its number of stages); raises ``ValueError`` naming
-        the setting, before any data is read."""
+        the setting, before any data is read.
+
+        Args:
+            net: the network, with ``output_names`` and ``blocks`` (its stages).
+
+        Example:
+            >>> from types import SimpleNamespace
+            >>> from posenet_lab.losses import TiltLoss
+            >>> TiltLoss().bind(SimpleNamespace(name="posenet", output_names=("t",), blocks=[None]))
+            Traceback (most recent call last):
+                ...
+            ValueError: loss=tilt trains the network output 'tilt', but model 'posenet' outputs ['t']; ...
+        """
         outputs = tuple(getattr(net, "output_names", ()))
         if self.trains not in outputs:
             raise ValueError(
@@ -93,6 +135,19 @@ class Loss(ABC):
         self._stage_weights = self.block_weights(len(net.blocks))
 
     def block_weights(self, num_blocks: int) -> list[float]:
+        """This loss's weight of each of ``num_blocks`` stages (:func:`~posenet_lab.losses.stage_weights`).
+
+        Args:
+            num_blocks: the network's number of blocks.
+
+        Returns:
+            ``num_blocks`` weights (``ValueError`` naming ``loss.weights`` when they do not fit).
+
+        Example:
+            >>> from posenet_lab.losses import SupervisedLoss
+            >>> SupervisedLoss().block_weights(3), SupervisedLoss(weights="endpoint").block_weights(3)
+            ([0.2, 0.3, 0.5], [0.0, 0.0, 1.0])
+        """
         try:
             return stage_weights(num_blocks, self.weights)
         except ValueError as error:
@@ -100,9 +155,26 @@ class Loss(ABC):
 
     @abstractmethod
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
-        """One scalar loss per stage (block) of the network."""
+        """One scalar loss per stage (block) of the network.
+
+        Args:
+            batch: the training batch.
+            out: what the network returned (:class:`~posenet_lab.models.CascadeOutput`).
+
+        Returns:
+            one scalar tensor per stage, first block first.
+        """
 
     def __call__(self, batch: TrainingBatch, out: CascadeOutput) -> LossOutput:
+        """The weighted total of :meth:`stage_losses` and each stage's loss (``loss_block<k>``) to log.
+
+        Args:
+            batch: the training batch.
+            out: what the network returned.
+
+        Returns:
+            the :class:`LossOutput`.
+        """
         stages = self.stage_losses(batch, out)
         weights = self._stage_weights or self.block_weights(len(stages))
         total = weighted_sum(stages, weights) if len(stages) > 1 else stages[0]

@@ -12,7 +12,19 @@ PAPER_WEIGHTS = {1: [1.0], 2: [0.3, 0.7], 3: [0.2, 0.3, 0.5], 4: [0.1, 0.2, 0.3,
 
 
 def stage_weights(num_blocks: int, weights: Sequence[float] | str = "multistage") -> list[float]:
-    """The weight of each stage: ``multistage`` (the paper's, above), ``endpoint`` (last block only) or a list."""
+    """The weight of each stage: ``multistage`` (the paper's, above), ``endpoint`` (last block only) or a list.
+
+    Args:
+        num_blocks: the cascade's number of blocks (1 to 4 for ``multistage``).
+        weights: ``multistage``, ``endpoint`` or one number per block.
+
+    Returns:
+        ``num_blocks`` weights, first block first (``ValueError`` for a list of another length).
+
+    Example:
+        >>> stage_weights(3), stage_weights(3, "endpoint"), stage_weights(2, [0.5, 0.5])
+        ([0.2, 0.3, 0.5], [0.0, 0.0, 1.0], [0.5, 0.5])
+    """
     if weights == "endpoint":
         return [0.0] * (num_blocks - 1) + [1.0]
     if weights == "multistage":
@@ -26,7 +38,19 @@ def stage_weights(num_blocks: int, weights: Sequence[float] | str = "multistage"
 
 
 def weighted_sum(stage_losses: Sequence[Tensor], weights: Sequence[float]) -> Tensor:
-    """``sum_k w_k * loss_k`` (stages with weight 0 are skipped)."""
+    """``sum_k w_k * loss_k`` (stages with weight 0 are skipped).
+
+    Args:
+        stage_losses: one scalar tensor per stage.
+        weights: one weight per stage (:func:`stage_weights`).
+
+    Returns:
+        the weighted sum, a scalar tensor of the losses' dtype and device.
+
+    Example:
+        >>> weighted_sum([torch.tensor(1.0), torch.tensor(2.0)], [0.25, 0.75]).item()
+        1.75
+    """
     total = torch.zeros((), dtype=stage_losses[0].dtype, device=stage_losses[0].device)
     for loss, weight in zip(stage_losses, weights):
         if weight:

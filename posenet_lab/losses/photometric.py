@@ -45,6 +45,10 @@ def photometric_loss(
     Args:
         img1, img2_warped: ``(B, 1, H, W)`` in [0, 1].
         valid: ``(B, 1, H, W)``, 1 where the warp sampled inside image 2.
+        alpha, epsilon: the Charbonnier penalty's.
+
+    Returns:
+        the loss, a scalar tensor (0 when no pixel is valid).
 
     Example:
         >>> img = torch.rand(2, 1, 8, 8)
@@ -61,6 +65,14 @@ def image_pyramid(image: Tensor, levels: int, kind: str = "mean") -> list[Tensor
     block (``mean``), or blurred with the 5 x 5 binomial kernel first (``gaussian``,
     ``kornia.geometry.transform.build_pyramid``: 25x the time, 235 against 9 ms forward and backward for 32 images
     of 224 x 320 on 2 CPU cores).
+
+    Args:
+        image: ``(B, C, H, W)`` images.
+        levels: the number of levels (1: ``[image]``).
+        kind: ``mean`` or ``gaussian``.
+
+    Returns:
+        ``levels`` tensors, level ``l`` of shape ``(B, C, H // 2**l, W // 2**l)``.
 
     Example:
         >>> [tuple(level.shape[-2:]) for level in image_pyramid(torch.rand(1, 1, 32, 48), 3)]
@@ -80,13 +92,34 @@ def image_pyramid(image: Tensor, levels: int, kind: str = "mean") -> list[Tensor
 
 def valid_pyramid(valid: Tensor, levels: int, kind: str = "mean") -> list[Tensor]:
     """The validity mask at each pyramid level: 1 where every full-resolution pixel under the level's kernels was
-    valid, else 0. ``valid (B, 1, H, W)``."""
+    valid, else 0.
+
+    Args:
+        valid: ``(B, 1, H, W)`` mask of the full-resolution pixels.
+        levels, kind: as :func:`image_pyramid`.
+
+    Returns:
+        ``levels`` masks of ``valid``'s dtype, level ``l`` of shape ``(B, 1, H // 2**l, W // 2**l)``.
+
+    Example:
+        >>> valid = torch.ones(1, 1, 4, 4)
+        >>> valid[..., 0] = 0  # the first column is out of view
+        >>> valid_pyramid(valid, 2)[1][0, 0].tolist()
+        [[0.0, 1.0], [0.0, 1.0]]
+    """
     return [(level >= _VALID_LEVEL).to(valid.dtype) for level in image_pyramid(valid.float(), levels, kind)]
 
 
 def soft_census(image: Tensor, patch: int = 7) -> Tensor:
     """SMURF's soft census transform ``(B, patch**2, H, W)`` of ``image (B, 1, H, W)`` in [0, 1]: for each
     neighbour ``d = (neighbour - centre) * 255``, ``d / sqrt(0.81 + d**2)`` (about the sign of ``d``, smooth).
+
+    Args:
+        image: ``(B, 1, H, W)`` grey images in [0, 1] (replicated at the border).
+        patch: the odd window size.
+
+    Returns:
+        ``(B, patch**2, H, W)`` one soft sign per neighbour (the centre's own is 0).
 
     Example:
         >>> soft_census(torch.rand(1, 1, 10, 12), patch=3).shape
@@ -99,15 +132,43 @@ def soft_census(image: Tensor, patch: int = 7) -> Tensor:
 
 
 def census_distance(census1: Tensor, census2: Tensor) -> Tensor:
-    """The soft Hamming distance ``(B, 1, H, W)`` of two census transforms: ``sum d**2 / (0.1 + d**2)`` over the
-    neighbours, divided by their number (so it lies in [0, 1))."""
+    """The soft Hamming distance of two census transforms: ``sum d**2 / (0.1 + d**2)`` over the neighbours, divided
+    by their number (so it lies in [0, 1)).
+
+    Args:
+        census1, census2: ``(B, N, H, W)`` :func:`soft_census` of two images.
+
+    Returns:
+        ``(B, 1, H, W)`` the distance per pixel.
+
+    Example:
+        >>> census = soft_census(torch.rand(1, 1, 5, 5), patch=3)
+        >>> distance = census_distance(census, census)
+        >>> distance.shape, distance.max().item()
+        (torch.Size([1, 1, 5, 5]), 0.0)
+    """
     d2 = (census1 - census2).square()
     return (d2 / (0.1 + d2)).mean(dim=1, keepdim=True)
 
 
 def masked_mean(error: Tensor, valid: Tensor, per_pair: bool = False) -> Tensor:
-    """Mean of ``error (B, 1, h, w)`` over ``valid``: over the batch's valid pixels (a scalar), or, with
-    ``per_pair``, over each pair's own (``(B,)``)."""
+    """Mean of ``error`` over the ``valid`` pixels: over the batch's (a scalar), or, with ``per_pair``, over each
+    pair's own.
+
+    Args:
+        error: ``(B, 1, h, w)`` per-pixel error.
+        valid: ``(B, 1, h, w)`` 1 where a pixel counts, 0 elsewhere.
+        per_pair: one mean per pair instead of one for the batch.
+
+    Returns:
+        a scalar tensor, or ``(B,)`` with ``per_pair`` (0 where no pixel counts).
+
+    Example:
+        >>> error = torch.tensor([[[[1.0, 3.0]]], [[[5.0, 7.0]]]])
+        >>> valid = torch.tensor([[[[1.0, 1.0]]], [[[1.0, 0.0]]]])
+        >>> masked_mean(error, valid).item(), masked_mean(error, valid, per_pair=True).tolist()
+        (3.0, [2.0, 5.0])
+    """
     if per_pair:
         return (error * valid).flatten(1).sum(1) / valid.flatten(1).sum(1).clamp_min(1.0)
     return torch.dot(error.flatten(), valid.flatten().to(error.dtype)) / valid.sum().clamp_min(1.0)
@@ -123,6 +184,18 @@ def level_errors(
         img1_levels: :func:`image_pyramid` of image 1 (of the kind ``pyramid``): as many levels as wanted.
         img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
         data_term: ``charbonnier`` (of the grey-level difference) or ``census`` (soft census distance).
+        alpha, epsilon: the Charbonnier penalty's.
+        census_patch: the census transform's odd window.
+        pyramid: ``mean`` or ``gaussian`` (:func:`image_pyramid`).
+
+    Returns:
+        one ``(error, valid)`` per level, both ``(B, 1, h, w)`` at that level's size.
+
+    Example:
+        >>> img1 = torch.rand(2, 1, 8, 8)
+        >>> errors = level_errors(image_pyramid(img1, 2), img1, torch.ones_like(img1))
+        >>> [tuple(error.shape) for error, valid in errors]
+        [(2, 1, 8, 8), (2, 1, 4, 4)]
     """
     if data_term not in DATA_TERMS:
         raise ValueError(f"loss.data_term={data_term!r} is unknown; expected one of {DATA_TERMS}")
@@ -143,8 +216,21 @@ def keep_error_before(error: Tensor, valid: Tensor, error_before: Tensor,
                       valid_before: Tensor) -> tuple[Tensor, Tensor]:
     """Pixels a warp sampled outside image 2 keep their error from before the cascade (not differentiated).
 
-    Returns ``(error, counted)``, both ``(B, 1, h, w)``: the combined error, and the pixels that count, those valid
-    before or now. So a warp that pushes the image out of view can never score below the unaligned error.
+    So a warp that pushes the image out of view can never score below the unaligned error.
+
+    Args:
+        error, valid: ``(B, 1, h, w)`` this warp's per-pixel error and validity.
+        error_before, valid_before: ``(B, 1, h, w)`` the same before the cascade (image 2 derotated).
+
+    Returns:
+        ``(error, counted)``, both ``(B, 1, h, w)``: the combined error, and the pixels that count, those valid
+        before or now.
+
+    Example:
+        >>> error, valid = torch.tensor([[[[0.25, 0.0]]]]), torch.tensor([[[[1.0, 0.0]]]])  # pixel 2 out of view
+        >>> combined, counted = keep_error_before(error, valid, torch.full((1, 1, 1, 2), 0.5), torch.ones(1, 1, 1, 2))
+        >>> combined.tolist(), counted.tolist()
+        ([[[[0.25, 0.5]]]], [[[[1.0, 1.0]]]])
     """
     combined = error * valid + error_before.detach() * valid_before * (1 - valid)
     return combined, torch.maximum(valid, valid_before)
@@ -158,6 +244,21 @@ def reduce_levels(errors: Sequence[tuple[Tensor, Tensor]], level_weights: Sequen
     image 2 then keeps its error from before, and each mean runs over the pixels valid before or now; without it a
     pixel out of view leaves the mean, so that a warp which pushes a high-error pair out of view lowers the loss
     (and a warp with nothing in view scores 0).
+
+    Args:
+        errors: :func:`level_errors`, one ``(error, valid)`` per level, both ``(B, 1, h, w)``.
+        level_weights: one weight per level (levels of weight 0 are skipped; at least one must be positive).
+        per_pair: each pair's loss instead of the batch's.
+        before: :func:`level_errors` before the cascade, or ``None``.
+
+    Returns:
+        a scalar tensor, or ``(B,)`` with ``per_pair``.
+
+    Example:
+        >>> error = torch.tensor([[[[1.0, 3.0]]], [[[5.0, 7.0]]]])
+        >>> valid = torch.tensor([[[[1.0, 1.0]]], [[[1.0, 0.0]]]])
+        >>> reduce_levels([(error, valid), (error, torch.ones_like(valid))], [1.0, 0.5]).item()  # 3 + 0.5 * 4
+        5.0
     """
     total = None
     for level, (weight, (error, valid)) in enumerate(zip(level_weights, errors)):
@@ -168,6 +269,9 @@ def reduce_levels(errors: Sequence[tuple[Tensor, Tensor]], level_weights: Sequen
         else:
             term = masked_mean(*keep_error_before(error, valid, *before[level]), per_pair)
         total = float(weight) * term if total is None else total + float(weight) * term
+    if total is None:
+        raise ValueError(f"level_weights={list(level_weights)} weighs none of the {len(errors)} levels; at least one "
+                         "weight must be positive")
     return total
 
 
@@ -178,6 +282,16 @@ def pyramid_photometric_loss(
 ) -> Tensor:
     """The photometric error summed over the levels of an image pyramid, ``sum_l w_l * mean_l``: :func:`level_errors`
     reduced by :func:`reduce_levels`; ``per_pair``: ``(B,)`` each pair's loss instead of the batch's (diagnostics).
+
+    Args:
+        img1_levels: :func:`image_pyramid` of image 1 ``(B, 1, H, W)``, at least ``len(level_weights)`` levels.
+        img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
+        level_weights: one weight per level, full resolution first.
+        data_term, alpha, epsilon, census_patch, pyramid: as :func:`level_errors`.
+        per_pair, before: as :func:`reduce_levels`.
+
+    Returns:
+        a scalar tensor, or ``(B,)`` with ``per_pair``.
 
     Example:
         >>> img1, img2 = torch.rand(2, 1, 1, 32, 32)
@@ -216,6 +330,14 @@ class PhotometricLoss(Loss):
         >>> loss = PhotometricLoss(levels=4)      # conf/loss/photometric.yaml
         >>> loss.level_weights
         [1.0, 1.0, 1.0, 1.0]
+        >>> from posenet_lab.losses import TrainingBatch
+        >>> _ = torch.manual_seed(0)
+        >>> img1, img2 = torch.rand(2, 2, 1, 8, 8)
+        >>> ones = torch.ones_like(img1)
+        >>> out = CascadeOutput(img2_warped=[img2, img1], valid=[ones, ones])  # derotated, then one block: aligned
+        >>> batch = TrainingBatch(img1, img2, torch.zeros(2, 8), torch.zeros(2, 8))
+        >>> [round(stage.item(), 4) for stage in PhotometricLoss().stage_losses(batch, out)]
+        [0.0]
     """
 
     name = "photometric"
@@ -246,7 +368,20 @@ class PhotometricLoss(Loss):
     @staticmethod
     def name_of(cfg) -> str:
         """``photometric_paper`` for a config of the paper's form (runs from before the pyramid included: they have
-        no ``levels``), else ``photometric``."""
+        no ``levels``), else ``photometric``.
+
+        Args:
+            cfg: a ``loss`` config (a mapping of this class's settings; ``_target_`` is ignored).
+
+        Returns:
+            the loss's name for reports.
+
+        Example:
+            >>> PhotometricLoss.name_of({"_target_": "posenet_lab.losses.PhotometricLoss", "weights": "multistage"})
+            'photometric_paper'
+            >>> PhotometricLoss.name_of({"levels": 4})
+            'photometric'
+        """
         try:
             form = PhotometricLoss(**{k: v for k, v in dict(cfg).items() if k != "_target_"})
         except (TypeError, ValueError):
@@ -255,15 +390,34 @@ class PhotometricLoss(Loss):
 
     @property
     def is_paper_form(self) -> bool:
-        """The paper's exact loss: full resolution only, Charbonnier of grey levels, out-of-view pixels ignored."""
+        """The paper's exact loss: full resolution only, Charbonnier of grey levels, out-of-view pixels ignored.
+
+        Example:
+            >>> PhotometricLoss().is_paper_form, PhotometricLoss(data_term="census").is_paper_form
+            (True, False)
+        """
         return (self.levels == 1 and self.data_term == "charbonnier" and self.level_weights == [1.0]
                 and self.normalize == "none" and self.out_of_view == "ignore")
 
     def image1_levels(self, img1: Tensor) -> list[Tensor]:
+        """:func:`image_pyramid` of image 1 ``(B, 1, H, W)`` with this loss's ``levels`` and ``pyramid``.
+
+        Example:
+            >>> [tuple(level.shape) for level in PhotometricLoss(levels=2).image1_levels(torch.rand(2, 1, 8, 8))]
+            [(2, 1, 8, 8), (2, 1, 4, 4)]
+        """
         return image_pyramid(img1, self.levels, self.pyramid) if self.levels > 1 else [img1]
 
     def errors(self, img1_levels: Sequence[Tensor], img2_warped: Tensor, valid: Tensor) -> list[tuple[Tensor, Tensor]]:
-        """:func:`level_errors` of one warp of image 2, with this loss's settings."""
+        """:func:`level_errors` of one warp of image 2, with this loss's settings.
+
+        Args:
+            img1_levels: :meth:`image1_levels` of image 1.
+            img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
+
+        Returns:
+            one ``(error, valid)`` per level, both ``(B, 1, h, w)``.
+        """
         return level_errors(img1_levels, img2_warped, valid, self.data_term, self.alpha, self.epsilon,
                             self.census_patch, self.pyramid)
 
@@ -272,7 +426,23 @@ class PhotometricLoss(Loss):
                     before: Sequence[tuple[Tensor, Tensor]] | None = None) -> Tensor:
         """The loss of one warp of image 2 (a scalar, or ``(B,)`` with ``per_pair``); ``before``: the errors before
         the cascade (:meth:`errors` of image 2 derotated), which ``out_of_view=before`` keeps for pixels out of view
-        (see :func:`reduce_levels`)."""
+        (see :func:`reduce_levels`).
+
+        Args:
+            img1: ``(B, 1, H, W)`` image 1.
+            img2_warped, valid: ``(B, 1, H, W)`` image 2 warped into camera 1 and its validity.
+            per_pair: each pair's loss instead of the batch's.
+            img1_levels: :meth:`image1_levels` of ``img1``, if already computed.
+            before: the errors before the cascade, or ``None``.
+
+        Returns:
+            a scalar tensor, or ``(B,)`` with ``per_pair``.
+
+        Example:
+            >>> img1 = torch.rand(2, 1, 8, 8)
+            >>> PhotometricLoss(levels=2).pair_losses(img1, img1, torch.ones_like(img1), per_pair=True).shape
+            torch.Size([2])
+        """
         if self.is_paper_form and not per_pair:
             return photometric_loss(img1, img2_warped, valid, self.alpha, self.epsilon)
         levels = img1_levels if img1_levels is not None else self.image1_levels(img1)
@@ -280,6 +450,11 @@ class PhotometricLoss(Loss):
                              before if self.out_of_view == "before" else None)
 
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
+        """The loss of image 2 warped by each block (``out.img2_warped[1:]``) against ``batch.img1``.
+
+        Returns:
+            one scalar tensor per block.
+        """
         # out.img2_warped[0] is image 2 before the first block (derotated): no block's prediction is in it.
         if self.is_paper_form:
             return [photometric_loss(batch.img1, w, v, self.alpha, self.epsilon)

@@ -26,7 +26,25 @@ from .photometric import keep_error_before
 
 def ssim_l1_map(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
                 window_size: int = 3) -> tuple[Tensor, Tensor]:
-    """Per-pixel SSIM + L1 error ``(B, 1, H, W)`` and the mask of pixels whose SSIM window is wholly valid."""
+    """Per-pixel SSIM + L1 error and the mask of pixels whose SSIM window is wholly valid.
+
+    Args:
+        img1, img2_warped: ``(B, 1, H, W)`` in [0, 1]: image 1 and image 2 warped into camera 1.
+        valid: ``(B, 1, H, W)``, 1 where the warp sampled inside image 2.
+        alpha_ssim: the weight of the SSIM term ``(1 - SSIM) / 2``; the rest is L1.
+        window_size: SSIM's Gaussian window (odd).
+
+    Returns:
+        ``error (B, 1, H, W)`` and ``inside (B, 1, H, W)`` (``valid`` eroded by the window).
+
+    Example:
+        >>> img = torch.rand(1, 1, 6, 8, dtype=torch.float64)
+        >>> valid = torch.ones_like(img)
+        >>> valid[..., -1] = 0  # the last column is out of view
+        >>> error, inside = ssim_l1_map(img, img, valid)
+        >>> error.abs().max().item() < 1e-6, inside[0, 0, 0].tolist()
+        (True, [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0])
+    """
     from kornia.losses import ssim_loss  # imported here: only runs that use this loss pay for it
 
     dssim = ssim_loss(img1, img2_warped, window_size, max_val=1.0, reduction="none")
@@ -37,11 +55,26 @@ def ssim_l1_map(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: fl
 
 def ssim_l1(img1: Tensor, img2_warped: Tensor, valid: Tensor, alpha_ssim: float = 0.85,
             window_size: int = 3, fallback: tuple[Tensor, Tensor] | None = None) -> Tensor:
-    """Mean SSIM + L1 error of the batch (a scalar); shapes ``(B, 1, H, W)``.
+    """Mean SSIM + L1 error of the batch.
 
     ``fallback``: ``(error, inside)`` of a reference warp (:func:`ssim_l1_map` before the cascade). Where this warp
     is invalid a pixel keeps the reference's error, and the mean runs over the pixels valid in either; without
     it the mean runs over this warp's valid pixels alone.
+
+    Args:
+        img1, img2_warped, valid: ``(B, 1, H, W)``, as :func:`ssim_l1_map`.
+        alpha_ssim, window_size: as :func:`ssim_l1_map`.
+        fallback: ``(error, inside)``, both ``(B, 1, H, W)``, or ``None``.
+
+    Returns:
+        the loss, a scalar tensor.
+
+    Example:
+        >>> _ = torch.manual_seed(0)
+        >>> img1, img2 = torch.rand(2, 1, 1, 6, 8, dtype=torch.float64)
+        >>> ones = torch.ones_like(img1)
+        >>> round(ssim_l1(img1, img1, ones).item(), 4), round(ssim_l1(img1, img2, ones).item(), 4) > 0
+        (0.0, True)
     """
     error, inside = ssim_l1_map(img1, img2_warped, valid, alpha_ssim, window_size)
     if fallback is None:
@@ -57,6 +90,16 @@ class PhotometricSSIMLoss(Loss):
         alpha_ssim: weight of the SSIM term (Monodepth2: 0.85); the rest is L1.
         window_size: SSIM's Gaussian window (odd).
         weights: as :class:`~posenet_lab.losses.Loss`.
+
+    Example:
+        >>> from posenet_lab.losses import TrainingBatch
+        >>> _ = torch.manual_seed(0)
+        >>> img1, img2 = torch.rand(2, 2, 1, 8, 8)
+        >>> ones = torch.ones_like(img1)
+        >>> out = CascadeOutput(img2_warped=[img2, img1], valid=[ones, ones])  # derotated, then one block: aligned
+        >>> batch = TrainingBatch(img1, img2, torch.zeros(2, 8), torch.zeros(2, 8))
+        >>> [round(stage.item(), 4) for stage in PhotometricSSIMLoss().stage_losses(batch, out)]
+        [0.0]
     """
 
     name = "photometric_ssim"
@@ -72,6 +115,8 @@ class PhotometricSSIMLoss(Loss):
         self.alpha_ssim, self.window_size = float(alpha_ssim), int(window_size)
 
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
+        """:func:`ssim_l1` of each block's warp (``out.img2_warped[1:]``), falling back to the error before the
+        cascade (``out.img2_warped[0]``) where a warp is out of view: one scalar tensor per block."""
         with torch.no_grad():
             before = ssim_l1_map(batch.img1, out.img2_warped[0], out.valid[0], self.alpha_ssim, self.window_size)
         return [ssim_l1(batch.img1, w, v, self.alpha_ssim, self.window_size, fallback=before)

@@ -18,7 +18,19 @@ from .supervised import SupervisedLoss
 
 
 class SupervisedTailsLoss(SupervisedLoss):
-    """:class:`SupervisedLoss` plus ``e^2 / (2 crossover)`` per component of each stage's translation error."""
+    """:class:`SupervisedLoss` plus ``e^2 / (2 crossover)`` per component of each stage's translation error.
+
+    Args:
+        crossover: the error (distance-scaled) where the square's gradient equals the Charbonnier's (positive).
+        settings: ``weights``, ``alpha``, ``epsilon`` as :class:`~posenet_lab.losses.Loss`.
+
+    Example:
+        >>> import torch
+        >>> loss = SupervisedTailsLoss(crossover=0.05)
+        >>> errors = torch.tensor([0.01, 0.1], dtype=torch.float64)
+        >>> loss.penalty(errors).round(decimals=4).tolist()  # 0.01 + 0.001, 0.1 + 0.1
+        [0.011, 0.2]
+    """
 
     name = "supervised_tails"
 
@@ -29,4 +41,5 @@ class SupervisedTailsLoss(SupervisedLoss):
         self.crossover = float(crossover)
 
     def penalty(self, error: Tensor) -> Tensor:
+        """``charbonnier(error) + error² / (2 crossover)``, elementwise: ``(B, 3) -> (B, 3)``."""
         return super().penalty(error) + error.square() / (2 * self.crossover)

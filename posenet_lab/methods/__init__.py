@@ -19,7 +19,15 @@ from .prior import Prior
 
 
 def available() -> list[str]:
-    """The methods usable on this machine."""
+    """The methods usable on this machine.
+
+    Returns:
+        their names, in the registry's order (network, zero, oracle, then the feature baselines OpenCV has here).
+
+    Example:
+        >>> available()[:3]
+        ['network', 'zero', 'oracle']
+    """
     return METHODS.available()
 
 

@@ -24,7 +24,12 @@ from posenet_lab.registry import Registry, UnknownEntryError
 
 
 class MethodError(ValueError):
-    """A setting or input a method cannot use (the message names it)."""
+    """A setting or input a method cannot use (the message names it).
+
+    Example:
+        >>> issubclass(MethodError, ValueError)
+        True
+    """
 
 
 @dataclass
@@ -56,7 +61,21 @@ class Pair:
     @classmethod
     def from_u8(cls, img1_u8: np.ndarray, img2_u8: np.ndarray, K: np.ndarray,
                 t_true: np.ndarray | None = None) -> Pair:
-        """From uint8 frames ``(H, W)`` (one pair) or ``(B, H, W)``; the float images are ``u8 / 255``."""
+        """A pair batch from uint8 frames; the float images are ``u8 / 255``.
+
+        Args:
+            img1_u8, img2_u8: ``(H, W)`` (one pair) or ``(B, H, W)`` uint8 frames.
+            K: ``(3, 3)`` intrinsics of both images.
+            t_true: ``(B, 3)`` (or ``(3,)`` for one pair) ground-truth translation, or ``None``.
+
+        Returns:
+            the :class:`Pair`, with ``img1``, ``img2`` ``(B, 1, H, W)`` float32 and ``t_true`` ``(B, 3)`` float64.
+
+        Example:
+            >>> pair = Pair.from_u8(np.full((4, 6), 51, np.uint8), np.zeros((4, 6), np.uint8), np.eye(3), [0.1, 0, 0])
+            >>> round(pair.img1[0, 0, 0, 0].item(), 4), pair.t_true.shape
+            (0.2, (1, 3))
+        """
         u8 = tuple(np.ascontiguousarray(x if x.ndim == 3 else x[None]) for x in (img1_u8, img2_u8))
         img1, img2 = (torch.from_numpy(x).float().div_(255.0)[:, None] for x in u8)
         truth = None if t_true is None else np.asarray(t_true, dtype=np.float64).reshape(-1, 3)
@@ -72,10 +91,17 @@ class Pair:
 
     @property
     def img1_u8(self) -> np.ndarray:
+        """``(B, H, W)`` uint8 image 1 (``round(255 x)`` of ``img1`` unless the pair was made :meth:`from_u8`).
+
+        Example:
+            >>> Pair(torch.full((1, 1, 2, 2), 0.2), torch.zeros(1, 1, 2, 2), np.eye(3)).img1_u8.tolist()
+            [[[51, 51], [51, 51]]]
+        """
         return self._uint8()[0]
 
     @property
     def img2_u8(self) -> np.ndarray:
+        """``(B, H, W)`` uint8 image 2 (``round(255 x)`` of ``img2`` unless the pair was made :meth:`from_u8`)."""
         return self._uint8()[1]
 
 
@@ -87,6 +113,11 @@ class Estimate:
         t: ``(B, 3)`` distance-scaled translation, camera 2 -> camera 1 in camera 2's frame (zeros where not ``ok``).
         sigma: ``(B, 3)`` the predicted standard deviation of ``t``, or ``None`` for a method without one.
         ok: ``(B,)`` bool: whether the method gave an estimate (a feature method with too few inliers did not).
+
+    Example:
+        >>> estimate = Estimate(np.zeros((2, 3)), None, np.array([True, False]))
+        >>> estimate.t.shape, estimate.ok.tolist()
+        ((2, 3), [True, False])
     """
 
     t: np.ndarray
@@ -102,6 +133,11 @@ class Method(Protocol):
         name: its registry name.
         camera: the camera it needs its frames in (the network's), or ``None`` for any pinhole camera.
         provenance: what produced its numbers (run, checkpoint, file it runs from), for ``metrics.json``.
+
+    Example:
+        >>> from posenet_lab.methods import ZeroMethod
+        >>> isinstance(ZeroMethod(), Method)  # a structural protocol: no base class needed
+        True
     """
 
     name: str
@@ -109,8 +145,16 @@ class Method(Protocol):
     provenance: dict
 
     def estimate(self, pair: Pair, pose: torch.Tensor) -> Estimate:
-        """``pair`` (``B`` pairs) and ``pose (B, 8)`` the homo8 input (tilt, rotation, translation prior), float32 or
-        float64 (a network runs in float32; a feature method's geometry in float64)."""
+        """The translation of each pair of the batch.
+
+        Args:
+            pair: ``B`` pairs of frames.
+            pose: ``(B, 8)`` the homo8 input (tilt, rotation, translation prior), float32 or float64 (a network
+                runs in float32; a feature method's geometry in float64).
+
+        Returns:
+            the :class:`Estimate`: ``t (B, 3)``, ``sigma (B, 3)`` or ``None``, ``ok (B,)``.
+        """
         ...
 
 
@@ -127,6 +171,11 @@ class MethodSettings:
         max_matches: matches kept per pair, spread over image 1 (the paper: 50).
         ransac_threshold_px, ransac_iterations: the 2-point RANSAC's inlier threshold and samples.
         seed: the feature methods' RANSAC seed.
+
+    Example:
+        >>> settings = MethodSettings()  # the defaults of conf/methods/default.yaml
+        >>> settings.backend, settings.max_matches, settings.ransac_threshold_px
+        ('torch', 50, 2.0)
     """
 
     run: Path | None = None
@@ -142,7 +191,27 @@ class MethodSettings:
     @classmethod
     def from_config(cls, cfg: DictConfig, run: Path | None, workdir: Path) -> MethodSettings:
         """The settings of an app's config (``ckpt``, ``backend``, ``equalize``, ``max_matches``, ``ransac.*``,
-        ``seed``), each checked; the message names the setting."""
+        ``seed``), each checked; the message names the setting.
+
+        Args:
+            cfg: the app's config, with the keys of ``conf/methods/default.yaml``.
+            run: the training run for ``network``, or ``None``.
+            workdir: where a network exported for this use is written.
+
+        Returns:
+            the :class:`MethodSettings` (``MethodError`` for a value that does not fit).
+
+        Example:
+            >>> cfg = OmegaConf.create({"ckpt": "last", "backend": "onnx", "equalize": False, "max_matches": 30,
+            ...                         "ransac": {"threshold_px": 1.5, "iterations": 100}, "seed": 1})
+            >>> settings = MethodSettings.from_config(cfg, None, Path("outputs/work"))
+            >>> settings.backend, settings.max_matches, settings.ransac_iterations
+            ('onnx', 30, 100)
+            >>> MethodSettings.from_config(OmegaConf.merge(cfg, {"max_matches": 0}), None, Path("outputs/work"))
+            Traceback (most recent call last):
+                ...
+            posenet_lab.methods.base.MethodError: max_matches=0 must be a whole number >= 1
+        """
         values = {"max_matches": cfg.max_matches, "ransac.iterations": cfg.ransac.iterations}
         for key, value in values.items():
             if not is_whole(value):
@@ -168,7 +237,23 @@ METHODS: Registry = Registry("method", setting="baselines")
 
 def method_names(value, setting: str = "baselines") -> list[str]:
     """A list setting of method names (``baselines=sift`` is taken as ``[sift]``, not as its letters), each checked
-    against :data:`METHODS`; duplicates are dropped, the order kept."""
+    against :data:`METHODS`; duplicates are dropped, the order kept.
+
+    Args:
+        value: one name, a list of names, a list config or ``None``.
+        setting: the setting named in the error.
+
+    Returns:
+        the names (``MethodError`` for one not usable here).
+
+    Example:
+        >>> method_names("zero"), method_names(["zero", "oracle", "zero"])
+        (['zero'], ['zero', 'oracle'])
+        >>> method_names("nope", setting="fly.baselines")
+        Traceback (most recent call last):
+            ...
+        posenet_lab.methods.base.MethodError: fly.baselines='nope' is unknown; expected one of [...]
+    """
     names = [value] if isinstance(value, str) else list(OmegaConf.to_container(value) if OmegaConf.is_config(value)
                                                             else value or [])
     for name in names:
@@ -180,7 +265,20 @@ def method_names(value, setting: str = "baselines") -> list[str]:
 
 
 def build_method(name: str, settings: MethodSettings, setting: str = "baselines") -> Method:
-    """The method ``name`` built from ``settings`` (an unknown name fails, naming ``setting``)."""
+    """The method ``name`` built from ``settings`` (an unknown name fails, naming ``setting``).
+
+    Args:
+        name: a registered method (:data:`METHODS`).
+        settings: what it is built from.
+        setting: the setting named in the error.
+
+    Returns:
+        the :class:`Method`.
+
+    Example:
+        >>> build_method("zero", MethodSettings()).name
+        'zero'
+    """
     try:
         factory = METHODS.get(name, where=setting)
     except UnknownEntryError as error:
@@ -190,7 +288,20 @@ def build_method(name: str, settings: MethodSettings, setting: str = "baselines"
 
 def camera_of(methods: dict[str, Method], default: Intrinsics) -> Intrinsics:
     """The one camera the frames must be in: the network's where one runs, else ``default``; methods that need
-    different cameras cannot share the frames and fail, naming both."""
+    different cameras cannot share the frames and fail, naming both.
+
+    Args:
+        methods: the methods by name.
+        default: the camera when no method needs one (the data's).
+
+    Returns:
+        the :class:`~posenet_lab.geometry.Intrinsics` (``MethodError`` for methods that disagree).
+
+    Example:
+        >>> from posenet_lab.methods import ZeroMethod
+        >>> camera_of({"zero": ZeroMethod()}, Intrinsics()) == Intrinsics()
+        True
+    """
     cameras = {name: m.camera for name, m in methods.items() if m.camera is not None}
     if len(set(cameras.values())) > 1:
         raise MethodError(f"the methods need different cameras: {cameras}")

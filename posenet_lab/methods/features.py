@@ -17,13 +17,30 @@ from .base import METHODS, Estimate, MethodSettings, Pair
 
 
 def feature_baseline(name: str, settings: MethodSettings) -> FeatureBaseline:
-    """The one place a feature baseline is built from the settings."""
+    """The one place a feature baseline is built from the settings.
+
+    Args:
+        name: a registered matcher (:data:`~posenet_lab.baselines.MATCHERS`): ``sift``, ``orb``...
+        settings: ``equalize``, ``max_matches``, ``ransac_*`` and ``seed`` are used.
+
+    Returns:
+        the :class:`~posenet_lab.baselines.FeatureBaseline`.
+
+    Example:
+        >>> baseline = feature_baseline("orb", MethodSettings(max_matches=30))
+        >>> baseline.name, baseline.max_matches
+        ('orb', 30)
+    """
     return FeatureBaseline(name, settings.equalize, settings.max_matches, settings.ransac_threshold_px,
                            settings.ransac_iterations, settings.seed)
 
 
 class FeatureMethod:
     """A feature baseline, pair after pair of the batch (``ok`` false, ``t`` zero, with fewer than 2 inliers).
+
+    Args:
+        name: a registered matcher (:data:`~posenet_lab.baselines.MATCHERS`), also the method's name.
+        settings: the shared feature settings (:func:`feature_baseline`).
 
     Example:
         >>> import numpy as np, torch
@@ -42,6 +59,11 @@ class FeatureMethod:
         self.provenance = {}
 
     def estimate(self, pair: Pair, pose: torch.Tensor) -> Estimate:
+        """The baseline on each pair of the batch (the uint8 frames; tilt and rotation of ``pose (B, 8)``).
+
+        Returns:
+            the :class:`~posenet_lab.methods.Estimate`: ``t (B, 3)``, ``sigma`` ``None``, ``ok (B,)``.
+        """
         img1, img2 = pair.img1_u8, pair.img2_u8
         poses = pose.double().numpy()
         results = [self.baseline.estimate(img1[i], img2[i], poses[i], pair.K) for i in range(len(pair))]

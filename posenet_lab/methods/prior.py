@@ -25,7 +25,24 @@ class Prior(str, Enum):
 
     @classmethod
     def parse(cls, value: object, allowed: tuple[Prior, ...] | None = None, setting: str = "prior") -> Prior:
-        """``value`` as a :class:`Prior`, checked against ``allowed`` (the message names ``setting``)."""
+        """``value`` as a :class:`Prior`, checked against ``allowed`` (the message names ``setting``).
+
+        Args:
+            value: a :class:`Prior` or its name.
+            allowed: the priors that apply (``None``: all).
+            setting: the setting named in the error.
+
+        Returns:
+            the :class:`Prior` (``MethodError`` for an unknown one or one not allowed).
+
+        Example:
+            >>> Prior.parse("truth").value
+            'truth'
+            >>> Prior.parse("previous", allowed=(Prior.ZERO, Prior.TRUTH), setting="evaluate.prior")
+            Traceback (most recent call last):
+                ...
+            posenet_lab.methods.base.MethodError: evaluate.prior=previous does not apply here; expected one of ...
+        """
         allowed = tuple(cls) if allowed is None else allowed
         names = [p.value for p in allowed]
         try:

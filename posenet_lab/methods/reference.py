@@ -12,6 +12,9 @@ from .base import METHODS, Estimate, MethodError, MethodSettings, Pair
 class ZeroMethod:
     """``t = 0`` for every pair.
 
+    Args:
+        settings: not used (every method is built from the same settings).
+
     Example:
         >>> import numpy as np, torch
         >>> from posenet_lab.methods import Pair
@@ -26,11 +29,15 @@ class ZeroMethod:
         self.provenance = {}
 
     def estimate(self, pair: Pair, pose: torch.Tensor) -> Estimate:
+        """``t (B, 3)`` zeros, ``ok (B,)`` true, no ``sigma`` (``pose (B, 8)`` is not read)."""
         return Estimate(np.zeros((len(pair), 3)), None, np.ones(len(pair), dtype=bool))
 
 
 class OracleMethod:
-    """``t = pair.t_true``: the caller's ground truth (it fails, naming the pair batch, without one).
+    """``t = pair.t_true``: the caller's ground truth (a :class:`MethodError` where the caller has none).
+
+    Args:
+        settings: not used (every method is built from the same settings).
 
     Example:
         >>> import numpy as np, torch
@@ -46,6 +53,7 @@ class OracleMethod:
         self.provenance = {}
 
     def estimate(self, pair: Pair, pose: torch.Tensor) -> Estimate:
+        """``t (B, 3)`` ``pair.t_true``, ``ok (B,)`` true, no ``sigma`` (``pose (B, 8)`` is not read)."""
         if pair.t_true is None:
             raise MethodError("the method oracle needs ground truth, and these frames have none")
         return Estimate(np.array(pair.t_true, dtype=np.float64), None, np.ones(len(pair), dtype=bool))
