@@ -158,7 +158,8 @@ def test_models_benchmark_times_the_published_steps_in_turn_with_ours_then_its_i
         return {"train_step": lambda: events.append("step"), "make_infer": make_infer}
 
     monkeypatch.setattr(models, "published_forms", fake_forms)
-    # inductor=False: compile_for_inference, 20-45 s of compilation, has its own test (tests/test_model_export.py)
+    # inductor=False: compile_for_inference, 20-45 s of compilation, has its own test
+    # (tests/models/test_model_export.py)
     row = models.bench_row("table2_row6", repeats=1, devices=["cpu"], published="checkout", inductor=False)
     assert events.index("make_infer") == events.count("step") == 2 + 1  # two warm-up steps and one timed
     assert events.count("infer") == 5 + 20  # warm-up, then one block of 20

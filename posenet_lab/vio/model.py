@@ -19,7 +19,7 @@ Measurements:
   camera height ``d_1``. The displacement over the frame interval ``Δt`` is predicted from the current state with
   the mean velocity ``v - Δt/2 · a`` (``a`` from the process model) and the lever arm of the camera.
 
-Every Jacobian is analytic; ``tests/test_vio.py`` checks each against finite differences.
+Every Jacobian is analytic; ``tests/vio/test_vio.py`` checks each against finite differences.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from posenet_lab.runs import load_network, network_state
 from posenet_lab.train import train
 from posenet_lab.training.averaging import EMAWeightAveraging
 
-from .helpers import make_cfg, short
+from ..helpers import make_cfg, short
 
 
 class Regression(L.LightningModule):

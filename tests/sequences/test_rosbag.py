@@ -21,7 +21,7 @@ from rosbags.rosbag2 import StoragePlugin  # noqa: E402
 from rosbags.rosbag2 import Writer as Writer2  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-# The published UZH-FPV indoor-45° cam0 calibration (FLIGHTS.md), as in tests/test_sequences.py.
+# The published UZH-FPV indoor-45° cam0 calibration (FLIGHTS.md), as in tests/sequences/test_sequences.py.
 UZH_CAM0 = {"fu": 275.46015578667294, "fv": 274.9948095922592, "pu": 315.958384100568, "pv": 242.7123497822731,
             "k": [-6.545154718304953e-06, -0.010379525898159981, 0.014935312423953146, -0.005639061406567785],
             "shift": -0.01484888826656275}

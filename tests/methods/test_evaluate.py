@@ -16,7 +16,7 @@ from posenet_lab.metrics.inliers import MAD_SCALE, inlier_mask, isoutlier_movmed
 from posenet_lab.report import main as report_main
 from posenet_lab.runs import RunError
 
-from .helpers import NO_CXX
+from ..helpers import NO_CXX
 
 
 def reference_isoutlier(x: np.ndarray, k: int) -> np.ndarray:

@@ -9,7 +9,7 @@ from posenet_lab.data import PairDataModule, PairDataset
 from posenet_lab.data.online import EpochSampler, OnlinePairs
 from posenet_lab.train import train
 
-from .helpers import SIZES, make_cfg, short
+from ..helpers import SIZES, make_cfg, short
 
 
 def test_the_first_online_epoch_is_the_stored_train_split_and_later_ones_are_new(tiny_data):

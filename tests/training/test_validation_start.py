@@ -14,7 +14,7 @@ from lightning.pytorch.callbacks import ModelCheckpoint
 from posenet_lab.configs import compose
 from posenet_lab.train import _instantiate_group, train
 
-from .helpers import make_cfg, short
+from ..helpers import make_cfg, short
 from .test_averaging import Regression, loader
 
 

@@ -126,7 +126,7 @@ def test_bad_settings_name_themselves_before_any_work(tmp_path, setting, message
     from posenet_lab.configs import ConfigError
     from posenet_lab.train import train
 
-    from .helpers import make_cfg, short
+    from ..helpers import make_cfg, short
 
     with pytest.raises(ValueError, match=message):
         PhotometricLoss(**{k: v for k, v in compose("train", ["loss=photometric", setting]).loss.items()
@@ -161,7 +161,7 @@ def _run(command: str, timeout_s: int) -> str:
 
     argv = shlex.split(command)
     assert argv[0] == "python"
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     out = subprocess.run([sys.executable, *argv[1:]], cwd=repo, capture_output=True, text=True, timeout=timeout_s)
     assert out.returncode == 0, out.stderr[-3000:]
     return out.stdout + out.stderr

@@ -1,12 +1,12 @@
-"""The training platform, LHT style: composed configs in tmp_path, fast dev runs, resume, sweeps, export."""
+"""The training platform, LHT style, in process: composed configs in tmp_path, fast dev runs, the export round
+trip, resume, what is refused before any work, and the training settings (stop at a target, bf16, init_from and
+train_only, space-to-depth, torch.compile, channels-last). The command line, sweeps and launchers:
+test_train_cli.py."""
 
 from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -20,11 +20,7 @@ from posenet_lab.train import ConfigError, train
 from posenet_lab.training import NonFiniteLossError
 from posenet_lab.runs import RunError, load_network
 
-from .helpers import RECORDED_GRAPHS, SIZES, make_cfg, recording_backend, short
-
-REPO = Path(__file__).resolve().parents[1]
-# Only a guard against a hung child process: generous, since a loaded 2-core machine may be many times slower.
-SUBPROCESS_TIMEOUT_S = 1800
+from ..helpers import RECORDED_GRAPHS, make_cfg, recording_backend, short
 
 
 def test_train_config_composes_with_every_group():
@@ -78,17 +74,6 @@ def test_train_test_export_round_trip(tmp_path, tiny_data):
     assert abs(onnx_out - eager).max() <= 1e-4
     program = torch.export.load(str(run / "export" / "model.pt2")).module()
     assert torch.allclose(program(*inputs), torch.from_numpy(eager), atol=1e-5)
-
-
-def test_export_cli_uses_the_run_config(tmp_path, tiny_data):
-    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "loss=photometric", *short("export=false", "test=false"))
-    run = Path(train(cfg)["run_dir"])
-    out = subprocess.run([sys.executable, "-m", "posenet_lab.export", f"run={run}", f"out={tmp_path / 'exp'}"],
-                         capture_output=True, text=True, cwd=REPO, timeout=SUBPROCESS_TIMEOUT_S, check=False)
-    assert out.returncode == 0, out.stderr[-2000:]
-    io = json.loads((tmp_path / "exp" / "io.json").read_text())
-    assert io["model"] == "table1_row8" and io["image_size"] == [224, 320]  # the run's model, not the default
-
 
 def test_resume_continues_the_global_step(tmp_path, tiny_data):
     first = train(make_cfg(tmp_path / "a", tiny_data, "model=table1_row8", *short("export=false", "test=false")))
@@ -158,82 +143,6 @@ def test_quickstart_loss_decreases(tmp_path, tiny_data):
     assert sum(losses[-6:]) / 6 < 0.8 * sum(losses[:6]) / 6
     assert (tmp_path / "run" / "figures" / "epoch_0000.png").exists()
 
-
-def run_train(*args: str, env=None, timeout=SUBPROCESS_TIMEOUT_S):
-    return subprocess.run([sys.executable, "-m", "posenet_lab.train", *args], capture_output=True, text=True,
-                          cwd=REPO, timeout=timeout, env=env, check=False)
-
-
-def test_multirun_sweep_with_the_joblib_launcher(tmp_path, tiny_data):
-    result = run_train(
-        "-m", "model=table1_row8,table2_row6", "loss=supervised", "debug=fdr",
-        f"data.root={tiny_data}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}",
-        "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
-        "trainer.enable_progress_bar=false", f"paths.log_dir={tmp_path}", "hydra/launcher=joblib",
-        "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'sweep'}",
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir() and p.name.isdigit())
-    assert jobs == ["0", "1"]
-    for job in jobs:
-        assert json.loads((tmp_path / "sweep" / job / "metrics.json").read_text())["global_step"] == 1
-
-
-def test_wandb_logs_offline_without_an_api_key(tmp_path, tiny_data):
-    env = {k: v for k, v in os.environ.items() if not k.startswith("WANDB")}
-    env["HOME"] = str(tmp_path)  # no ~/.netrc login
-    result = run_train(
-        "logger=wandb", "model=table1_row8", "trainer.max_epochs=1", "trainer.limit_train_batches=1",
-        "trainer.limit_val_batches=1", "test=false", "export=false", f"data.root={tiny_data}",
-        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2", "data.num_workers=0",
-        "callbacks=no_progress", "trainer.enable_progress_bar=false", f"hydra.run.dir={tmp_path / 'run'}",
-        env=env,
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert list((tmp_path / "run" / "wandb").glob("offline-run-*/run-*.wandb"))
-    assert list((tmp_path / "run" / "csv").glob("version_*/metrics.csv"))  # the default loggers as well
-
-
-COMMON = ["debug=fdr", "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
-          "trainer.enable_progress_bar=false"]
-
-
-def run_sweep(tmp_path: Path, data_root: Path, *args: str) -> Path:
-    """``python -m posenet_lab.train -m ARGS`` on the tiny data set, one batch per job; returns the sweep folder."""
-    sweep = tmp_path / "sweep"
-    result = run_train(
-        "-m", *args, f"data.root={data_root}", f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}",
-        *COMMON, f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={sweep}",
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    return sweep
-
-
-def test_optuna_search_returns_the_validation_epe(tmp_path, tiny_data):
-    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
-    sweep = run_sweep(tmp_path, tiny_data, "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
-                      "hydra.sweeper.sampler.n_startup_trials=2")
-    summary = (sweep / "optimization_results.yaml").read_text()
-    assert "best_value" in summary and "optimizer.lr" in summary
-
-
-@pytest.mark.slow
-def test_ddp_inside_a_multirun_does_not_relaunch_the_sweep(tmp_path, tiny_data):
-    sweep = run_sweep(tmp_path, tiny_data, "model=table1_row8,table2_row6", "trainer=ddp", "trainer.devices=2",
-                      "trainer.accelerator=cpu")
-    jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
-    assert jobs == ["0", "1"], jobs  # two jobs, not one sweep per rank
-    for job in jobs:
-        assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
-
-
-def test_submitit_local_launcher_runs_the_sweep(tmp_path, tiny_data):
-    sweep = run_sweep(tmp_path, tiny_data, "model=table1_row8", "loss=photometric,supervised",
-                      "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=60")
-    for job in ("0", "1"):
-        assert json.loads((sweep / job / "metrics.json").read_text())["global_step"] == 1
-
-
 def test_stop_at_target_ends_training_at_the_first_validation_that_reaches_it(tmp_path, tiny_data):
     settings = ["model=table1_row8", "callbacks=[no_progress,stop_at_target]", "trainer.max_epochs=3",
                 "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "trainer.limit_test_batches=1",
@@ -287,19 +196,6 @@ def test_a_folder_that_holds_a_run_is_not_trained_into_again(tmp_path, tiny_data
     machines = json.loads((run / "machine.json").read_text())  # one entry per start; the refused one added none
     assert len(machine_before) == 1 and len(machines) == 2 and machines[0] == machine_before[0]
 
-
-def test_the_command_line_trains_into_the_folder_hydra_prepared(tmp_path, tiny_data):
-    """Hydra writes RUN_DIR/.hydra before train() runs: that alone must not count as an earlier run."""
-    result = run_train("model=table1_row8", "debug=fdr", f"data.root={tiny_data}",
-                       f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2",
-                       "data.num_workers=0", "callbacks=no_progress", "logger=csv", "trainer.enable_progress_bar=false",
-                       f"hydra.run.dir={tmp_path / 'run'}")
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert (tmp_path / "run" / "config.yaml").exists() and (tmp_path / "run" / ".hydra" / "config.yaml").exists()
-    again = run_train("model=table1_row8", "debug=fdr", f"data.root={tiny_data}", f"hydra.run.dir={tmp_path / 'run'}")
-    assert again.returncode != 0 and "already holds a run" in again.stderr
-
-
 def test_resuming_from_another_models_checkpoint_names_both_models(tmp_path, tiny_data):
     first = Path(train(make_cfg(tmp_path / "first", tiny_data, "model=table1_row8",
                                 *short("export=false", "test=false")))["run_dir"])
@@ -308,31 +204,6 @@ def test_resuming_from_another_models_checkpoint_names_both_models(tmp_path, tin
     with pytest.raises(RunError, match=r"was made by model 'table1_row8', not by model 'table1_row1': \d+ weight"):
         train(make_cfg(other, tiny_data, "model=table1_row1", "debug=fdr", f"ckpt_path={checkpoint}"))
     assert not (other / "run" / "checkpoints").exists()
-
-
-def test_a_run_killed_mid_epoch_resumes_to_the_same_weights(tmp_path, tiny_data):
-    """SIGKILL in epoch 2 (step 6 of 8), resume from last.ckpt (end of epoch 1): the final weights are bitwise
-    those of the same run uninterrupted (CPU, deterministic algorithms, same seed)."""
-    common = ["model=table1_row8", f"data.root={tiny_data}",
-              f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", "data.batch_size=2",
-              "data.num_workers=0", "callbacks=no_progress", "logger=csv", "trainer.enable_progress_bar=false",
-              "trainer.accelerator=cpu", "trainer.deterministic=true", "trainer.max_epochs=2",
-              "trainer.limit_train_batches=4", "trainer.limit_val_batches=1", "export=false", "test=false", "seed=7"]
-    whole = run_train(*common, f"hydra.run.dir={tmp_path / 'whole'}")
-    assert whole.returncode == 0, whole.stderr[-3000:]
-    killed = run_train(*common, f"hydra.run.dir={tmp_path / 'killed'}",
-                       "+callbacks.kill._target_=posenet_lab.training.faults.KillAtStep", "+callbacks.kill.step=6")
-    assert killed.returncode == -9, killed.stderr[-3000:]
-    last = tmp_path / "killed" / "checkpoints" / "last.ckpt"
-    assert torch.load(last, weights_only=True)["global_step"] == 4  # the end of epoch 1: step 6 was lost
-    resumed = run_train(*common, f"hydra.run.dir={tmp_path / 'killed'}", f"ckpt_path={last}")
-    assert resumed.returncode == 0, resumed.stderr[-3000:]
-    final = {name: torch.load(tmp_path / name / "checkpoints" / "last.ckpt", weights_only=True)
-             for name in ("whole", "killed")}
-    assert final["whole"]["global_step"] == final["killed"]["global_step"] == 8
-    for key, value in final["whole"]["state_dict"].items():
-        assert torch.equal(value, final["killed"]["state_dict"][key]), key
-
 
 def test_an_uncertainty_head_is_fitted_on_a_trained_run_without_changing_it(tmp_path, tiny_data):
     """init_from loads a run's weights into a model with a head (the head keeps its initial values), train_only

@@ -18,7 +18,7 @@ from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.methods import Estimate, OracleMethod, ZeroMethod
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence
 
-from .test_sequences import write_euroc
+from ..sequences.test_sequences import write_euroc
 
 
 def wobbling_hover(rate_hz: float = 200.0, seconds: float = 6.0):

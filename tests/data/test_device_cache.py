@@ -11,7 +11,7 @@ from posenet_lab.data import PairDataModule
 from posenet_lab.data.device_cache import CachedBatches, DeviceCache
 from posenet_lab.train import train
 
-from .helpers import make_cfg
+from ..helpers import make_cfg
 
 
 def test_cached_batches_are_the_disk_loaders_batches(tiny_data):

@@ -32,7 +32,7 @@ from posenet_lab.geometry import (
 )
 from posenet_lab.sequences import open_sequence
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PAPER_FLIGHTS = {"flight1": (0.3, 1.3), "flight2": (0.6, 2.5), "flight3": (1.2, 3.2), "flight4": (1.4, 3.9)}
 PRESETS = ["hover", "figure8", "shuttle", *PAPER_FLIGHTS]
 TINY = ["duration_s=1.0", "camera_timing.fps=10", "render.renders_per_exposure=4", "progress=false",

@@ -22,7 +22,7 @@ from posenet_lab.vio import DragModel, DragVIO, NoiseSettings, PairGeometry, Vio
 from posenet_lab.vio.drag import identify_drag
 from posenet_lab.vio.model import GRAVITY, accel_model, range_model, translation_model
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FLIGHT = ["duration_s=8.0", "camera_timing.fps=10", "render.renders_per_exposure=2", "progress=false",
           "floor.tile_px=128", "flight=figure8", "vehicle.drag_per_s=0.3"]
 

@@ -27,9 +27,9 @@ from posenet_lab.models.export import (
 from posenet_lab.models.paper import ALIASES
 from posenet_lab.summary import model_names
 
-from .helpers import NO_CXX
+from ..helpers import NO_CXX
 
-# Aliases build the same modules as their rows (tests/test_models.py checks that), so they are not exported again.
+# Aliases build the same modules as their rows (test_models.py checks that), so they are not exported again.
 EXPORTED = [name for name in model_names() if name not in ALIASES]
 # One config per code path the exports go through runs by default (dense, residual and separable blocks, plain
 # ones in image and feature pyramids, the tilt network; shared weights export the same graph); the other rows,
