@@ -26,7 +26,7 @@ from hydra.utils import instantiate
 from posenet_lab.configs import compose
 from posenet_lab.flight import build_attitude, run_flight
 from posenet_lab.geometry import Intrinsics
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence
 
 UZH_CAM0 = CameraModel(640, 480, 275.46015578667294, 274.9948095922592, 315.958384100568, 242.7123497822731,

@@ -42,7 +42,7 @@ from hydra.utils import instantiate
 from benchmarks.models import make_step, median_ms, training_batch
 from posenet_lab.configs import CONF_DIR, compose
 from posenet_lab.machine import describe_machine, machine_line
-from posenet_lab.models.export import example_inputs, export_onnx, export_program
+from posenet_lab.models.deploy import example_inputs, export_onnx, export_program
 from posenet_lab.training.compiled import CompileSettings
 
 ROWS = {"table1_row6": "Table I row 6", "table2_row4": "Table II row 4 / Table III row 4",

@@ -45,7 +45,7 @@ from posenet_lab.models.layers import space_to_depth_training
 from posenet_lab.precision import native_bf16
 from posenet_lab.training import PoseNetModule
 from posenet_lab.training.compiled import CompileSettings
-from posenet_lab.models.export import (
+from posenet_lab.models.deploy import (
     compile_for_inference,
     example_inputs,
     export_onnx,
@@ -183,7 +183,7 @@ def bench_row(name: str, repeats: int, devices: list[str], published=None, compi
     """One row's figures. The published implementation's training step and inference (``published``: its
     modules, :func:`benchmarks.published.load`) are timed in turn with ours (:func:`interleaved_median_ms`);
     with ``compile_backend`` also our steps through ``torch.compile`` (:func:`compiled_steps`); with ``inductor``
-    the inference form :func:`~posenet_lab.models.export.compile_for_inference`."""
+    the inference form :func:`~posenet_lab.models.deploy.compile_for_inference`."""
     torch.manual_seed(0)
     model = instantiate(compose("train", [f"model={name}"]).model)
     row: dict = {"model": name}

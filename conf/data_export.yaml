@@ -1,4 +1,4 @@
-# python -m data_gen.export root=DIR out=DIR2 format=posenet_planar
+# python -m data_gen.export_planar root=DIR out=DIR2 format=posenet_planar
 root: ???
 out: ???
 format: posenet_planar

@@ -1,4 +1,4 @@
-# python -m data_gen.fly flight=<preset> out=DIR [format=euroc|uzh_fpv] [camera=down|tilted45] [seed=S] [duration_s=60]
+# python -m data_gen.simulate flight=<preset> out=DIR [format=euroc|uzh_fpv] [camera=down|tilted45] [seed=S] [duration_s=60]
 #
 # A simulated flight over a large textured floor: a quadrotor-consistent trajectory (conf/flight/), its IMU, range
 # finder and ground truth, and blurry camera frames, written as a EuRoC (mav0/...) or UZH-FPV folder that

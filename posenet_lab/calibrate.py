@@ -36,7 +36,7 @@ from posenet_lab.cli import reports_errors
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_translation, without_prior
 from posenet_lab.metrics.uncertainty import coverage, plot_calibration
-from posenet_lab.models.export import as_arrays
+from posenet_lab.models.deploy import as_arrays
 from posenet_lab.models.uncertainty import CALIBRATION_KNOTS, LOG_SCALE_MAX, LOG_SCALE_MIN
 from posenet_lab.runs import (
     CALIBRATED_CHECKPOINT,

@@ -4,7 +4,7 @@
 Writes ``RUN_DIR/fly/<sequence>/prior_<prior>_attitude_<attitude>[_eq]/`` (baselines on equalised frames are
 called ``<name>_eq``): ``metrics.json`` (per method: RMSE of the distance-scaled world velocity per
 axis, failure rate, frames/s; the attitude's tilt error), ``predictions.csv`` (per pair) and ``v_over_d.png``
-(the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.run` for the conventions. With ``prior=truth`` a method
+(the paper's Fig. "flight04"). See :mod:`posenet_lab.flight.replay` for the conventions. With ``prior=truth`` a method
 ``oracle`` (the ground-truth translation as the prediction) checks them: its RMSE must be about zero.
 """
 
@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from posenet_lab.baselines import MATCHERS as FEATURES
 from posenet_lab.cli import reports_errors
 from posenet_lab.flight.attitude import build_attitude
-from posenet_lab.flight.run import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
+from posenet_lab.flight.replay import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.methods import MethodError, MethodSettings, Prior, build_method, camera_of, method_names
 from posenet_lab.runs import Run, resolve_run

@@ -26,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 from torch import nn
 
 from posenet_lab.errors import RunError
-from posenet_lab.models.export import (
+from posenet_lab.models.deploy import (
     export_onnx,
     export_program,
     export_torchscript,

@@ -76,9 +76,9 @@ def test_no_module_imports_an_app():
 
 def test_the_import_scan_sees_relative_and_nested_imports(tmp_path):
     path = tmp_path / "example.py"
-    path.write_text("def f():\n    from .run import main\n    from .. import fly\n    import data_gen.fly\n")
+    path.write_text("def f():\n    from .run import main\n    from .. import fly\n    import data_gen.simulate\n")
     found = imported_modules(path, "posenet_lab.vio.example")
-    assert {"posenet_lab.vio.run", "posenet_lab.fly", "data_gen.fly"} <= found
+    assert {"posenet_lab.vio.run", "posenet_lab.fly", "data_gen.simulate"} <= found
 
 
 SESSION_PROSE = re.compile(
@@ -133,3 +133,23 @@ def test_the_generator_apps_load_no_network():
             "print(sorted(m for m in sys.modules if m.startswith(('posenet_lab.models', 'posenet_lab.training'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+# Module names used more than once, each for the same concept in another layer.
+SHARED_NAMES = {
+    "__init__.py": "packages",
+    "base.py": "the interface of its package (losses.base: Loss; methods.base: Method; models.bodies.base: Body)",
+    "errors.py": "the error types of its package",
+    "uncertainty.py": "predicted sigma: the network's head (models) and its scores (metrics)",
+    "evaluate.py": "the evaluate app and its benchmark", "fly.py": "the fly app and its benchmark",
+    "warp.py": "the warp and its benchmark",
+}
+
+
+def test_no_two_modules_share_a_name_for_different_things():
+    seen: dict[str, list[str]] = {}
+    for folder in (*PACKAGES, "benchmarks"):
+        for path in (ROOT / folder).rglob("*.py"):
+            seen.setdefault(path.name, []).append(str(path.relative_to(ROOT)))
+    shared = {name: sorted(paths) for name, paths in seen.items() if len(paths) > 1}
+    assert set(shared) <= set(SHARED_NAMES), {n: p for n, p in shared.items() if n not in SHARED_NAMES}

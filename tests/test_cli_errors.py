@@ -25,9 +25,9 @@ def run_app(module: str, *args: str, full_error: bool = False) -> subprocess.Com
 @pytest.mark.parametrize("module,args,message", [
     ("data_gen.generate", ["data_gen.velocity.mode=spiral", "out={tmp}/data"], "data_gen.velocity.mode='spiral'"),
     ("data_gen.inspect", ["root={tmp}/nothing"], "nothing"),
-    ("data_gen.export", ["root={tmp}/nothing", "out={tmp}/planar"], "nothing"),
+    ("data_gen.export_planar", ["root={tmp}/nothing", "out={tmp}/planar"], "nothing"),
     ("data_gen.import_planar", ["root={tmp}/nothing", "out={tmp}/native"], "PoseNet_Planar folder"),
-    ("data_gen.fly", ["out={tmp}/flight", "imu.rate_hz=-5"], "imu.rate_hz"),
+    ("data_gen.simulate", ["out={tmp}/flight", "imu.rate_hz=-5"], "imu.rate_hz"),
     ("posenet_lab.evaluate", ["data.root={tmp}/nothing", "window=0"], "window=0"),
     ("posenet_lab.fly", ["sequence={tmp}/nothing"], "nothing"),
     ("posenet_lab.train", ["optimizer.warmup_steps=-1", "data.root={tmp}/data"], "optimizer.warmup_steps=-1"),
@@ -42,8 +42,8 @@ def test_a_foreseen_error_is_one_line(tmp_path, module, args, message):
 
 
 def test_hydra_full_error_shows_the_traceback(tmp_path):
-    result = run_app("data_gen.fly", f"out={tmp_path}/flight", "imu.rate_hz=-5", f"hydra.run.dir={tmp_path / 'hydra'}",
-                     full_error=True)
+    result = run_app("data_gen.simulate", f"out={tmp_path}/flight", "imu.rate_hz=-5",
+                     f"hydra.run.dir={tmp_path / 'hydra'}", full_error=True)
     assert result.returncode == 1 and "Traceback" in result.stderr and "imu.rate_hz" in result.stderr
 
 

@@ -25,7 +25,7 @@ TOUR = [
     "python -m posenet_lab.train experiment=quickstart",
     "python -m posenet_lab.evaluate run=pretrained/cpu_reference data.root=outputs/data/quickstart/test "
     '"baselines=[sift]"',
-    "python -m data_gen.fly flight=flight4 out=outputs/flights/flight4 overwrite=true",
+    "python -m data_gen.simulate flight=flight4 out=outputs/flights/flight4 overwrite=true",
     'python -m posenet_lab.fly run=pretrained/cpu_reference sequence=outputs/flights/flight4 "baselines=[sift]" '
     "frames.stop=301",
     "python -m posenet_lab.vio run=pretrained/cpu_reference sequence=outputs/flights/flight4 frames.stop=301",
@@ -36,7 +36,7 @@ EXPECTED = MAKE_COMMANDS + TOUR
 MARKERS = {
     "posenet_lab.train": "RUN_DIR",
     "posenet_lab.evaluate": "EVAL_DIR",
-    "data_gen.fly": "data_gen.fly:",
+    "data_gen.simulate": "data_gen.simulate:",
     "posenet_lab.fly": "FLY_DIR",
     "posenet_lab.vio": "VIO_DIR",
 }

@@ -1,4 +1,4 @@
-# Pairs for a camera mounted 45 deg forward of the body's down axis (UZH-FPV's indoor-45 mount, data_gen.fly's
+# Pairs for a camera mounted 45 deg forward of the body's down axis (UZH-FPV's indoor-45 mount, data_gen.simulate's
 # camera=tilted45): the paper's envelope with camera 1's roll (the turn about the image's x axis that the mount
 # adds) centred near 45 deg instead of 0.
 #

@@ -1,4 +1,4 @@
-"""Simulated flights over a textured floor (``python -m data_gen.fly``): a quadrotor-consistent trajectory, its
+"""Simulated flights over a textured floor (``python -m data_gen.simulate``): a quadrotor-consistent trajectory, its
 IMU, range finder and ground truth, frames rendered with exposure blur, written as EuRoC or UZH-FPV folders that
 :func:`posenet_lab.sequences.open_sequence` reads back.
 

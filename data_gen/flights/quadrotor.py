@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from . import camera as cam
+from . import camera_rig as cam
 from .trajectory import GRAVITY as GRAVITY_M_S2
 
 GRAVITY = np.array([0.0, 0.0, GRAVITY_M_S2])  # m/s², world z down

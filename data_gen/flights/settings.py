@@ -18,7 +18,7 @@ from posenet_lab.geometry import Intrinsics
 from posenet_lab.sequences.sequence import CameraModel, SequenceError
 
 from ..config import ConfigError, check_device
-from .camera import CAMERA_TILTS_DEG, cam_T_body
+from .camera_rig import CAMERA_TILTS_DEG, cam_T_body
 from .trajectory import AXES, TERM_KINDS, YAW_MODES, States, Trajectory
 
 FORMATS = ("euroc", "uzh_fpv")

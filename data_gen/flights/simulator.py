@@ -1,5 +1,5 @@
 """A simulated flight without its files: the plan (trajectory, camera, clocks), its IMU and range readings, every
-render's camera pose and the floor's renderer. ``python -m data_gen.fly`` writes what this simulates; the closed
+render's camera pose and the floor's renderer. ``python -m data_gen.simulate`` writes what this simulates; the closed
 loop (:mod:`posenet_lab.vio.closed_loop`) flies a quadrotor through the same models."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 from data_gen import render
 from data_gen.config import ConfigError
 
-from . import camera as cam
+from . import camera_rig as cam
 from .sensors import ImuReadings, simulate_imu, simulate_range
 from .settings import Plan, validate
 

@@ -74,23 +74,23 @@ class EurocWriter:
                           range_cfg) -> None:
         body_T_cam = np.linalg.inv(cam_T_imu)  # the body is the IMU
         (self.mav / "cam0" / "sensor.yaml").write_text(
-            "# Simulated camera (data_gen.fly): pinhole, no distortion; T_BS maps camera points into the body (IMU)\n"
-            "sensor_type: camera\ncomment: simulated downward/tilted camera (data_gen.fly)\n"
+            "# Simulated camera (data_gen.simulate): pinhole, no distortion; T_BS maps camera points to the body\n"
+            "sensor_type: camera\ncomment: simulated downward/tilted camera (data_gen.simulate)\n"
             f"T_BS:\n  cols: 4\n  rows: 4\n  data: {yaml_list(body_T_cam)}\n"
             f"rate_hz: {yaml_num(fps)}\nresolution: [{camera.width}, {camera.height}]\ncamera_model: pinhole\n"
             f"intrinsics: {yaml_list([camera.fx, camera.fy, camera.cx, camera.cy])}\n"
             "distortion_model: radial-tangential\ndistortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n")
         (self.mav / "imu0" / "sensor.yaml").write_text(
-            "# Simulated IMU (data_gen.fly): body axes front-right-down; Kalibr noise model\n"
-            "sensor_type: imu\ncomment: simulated IMU (data_gen.fly)\n"
+            "# Simulated IMU (data_gen.simulate): body axes front-right-down; Kalibr noise model\n"
+            "sensor_type: imu\ncomment: simulated IMU (data_gen.simulate)\n"
             f"T_BS:\n  cols: 4\n  rows: 4\n  data: {yaml_list(np.eye(4))}\nrate_hz: {yaml_num(imu_rate)}\n"
             f"gyroscope_noise_density: {yaml_num(imu_cfg.gyro_noise_density)}\n"
             f"gyroscope_random_walk: {yaml_num(imu_cfg.gyro_random_walk)}\n"
             f"accelerometer_noise_density: {yaml_num(imu_cfg.accel_noise_density)}\n"
             f"accelerometer_random_walk: {yaml_num(imu_cfg.accel_random_walk)}\n")
         (self.mav / "range0" / "sensor.yaml").write_text(
-            "# Simulated range finder (data_gen.fly): distance along the body's down axis from the body origin\n"
-            "sensor_type: range\ncomment: simulated range finder (data_gen.fly)\n"
+            "# Simulated range finder (data_gen.simulate): distance along the body's down axis from the body origin\n"
+            "sensor_type: range\ncomment: simulated range finder (data_gen.simulate)\n"
             f"T_BS:\n  cols: 4\n  rows: 4\n  data: {yaml_list(np.eye(4))}\nrate_hz: {yaml_num(range_cfg.rate_hz)}\n"
             f"noise_std_m: {yaml_num(range_cfg.noise_m)}\n")
 
@@ -149,8 +149,8 @@ class UzhFpvWriter:
         cam_T_imu_flu = cam_T_imu @ frd_T_flu  # inverse of the reader's cam_T_imu_flu @ FRD_TO_FLU
         rows = "\n".join(f"  - {yaml_list(row)}" for row in cam_T_imu_flu)
         (self.root / self.CAMCHAIN).write_text(
-            "# Simulated UZH-FPV-like camera (data_gen.fly): the published indoor-45 cam0 intrinsics; T_cam_imu maps\n"
-            "# points of the (front-left-up) IMU frame into the camera frame; t_imu = t_cam + timeshift_cam_imu\n"
+            "# Simulated UZH-FPV-like camera (data_gen.simulate): the published indoor-45 cam0 intrinsics; T_cam_imu\n"
+            "# maps points of the (front-left-up) IMU frame into the camera frame; t_imu = t_cam + timeshift_cam_imu\n"
             f"cam0:\n  T_cam_imu:\n{rows}\n  cam_overlaps: []\n  camera_model: pinhole\n"
             f"  distortion_coeffs: {yaml_list(camera.coefficients)}\n  distortion_model: equidistant\n"
             f"  intrinsics: {yaml_list([camera.fx, camera.fy, camera.cx, camera.cy])}\n"

@@ -14,7 +14,7 @@
 from .base import METHODS, Estimate, Method, MethodError, MethodSettings, Pair, build_method, camera_of, method_names
 from .network import BACKENDS, NetworkMethod, load_translation_network, network_camera  # isort: split
 from .reference import OracleMethod, ZeroMethod  # isort: split
-from .features import FeatureMethod, feature_baseline  # the registry's order: network, zero, oracle, features
+from .feature_based import FeatureMethod, feature_baseline  # the registry's order: network, zero, oracle, features
 from .prior import Prior
 
 

@@ -48,7 +48,7 @@ def exported_file(net, checkpoint: Path, run: Path, backend: str, workdir: Path)
         'model.onnx'
         >>> path = exported_file(net, checkpoint, run, "onnx", Path("outputs/work"))  # doctest: +SKIP
     """
-    from posenet_lab.models import export as exporting
+    from posenet_lab.models import deploy as exporting
 
     path = run / "export" / EXPORTED_FILES[backend]
     io_file = run / "export" / "io.json"
@@ -81,7 +81,7 @@ def torch_backend(net, checkpoint: Path, run: Path, workdir: Path) -> tuple[Runn
         >>> runner(images, images, torch.ones(1, 8))[0].tolist(), runs_from
         ([[0.5, 0.5, 0.5]], 'eager')
     """
-    from posenet_lab.models.export import as_arrays
+    from posenet_lab.models.deploy import as_arrays
 
     def run_eager(img1, img2, pose):
         with torch.inference_mode():
@@ -105,7 +105,7 @@ def torchscript_backend(net, checkpoint: Path, run: Path, workdir: Path) -> tupl
         True
         >>> runner, path = torchscript_backend(net, checkpoint, run, Path("outputs/work"))  # doctest: +SKIP
     """
-    from posenet_lab.models.export import as_arrays
+    from posenet_lab.models.deploy import as_arrays
 
     path = exported_file(net, checkpoint, run, "torchscript", workdir)
     module = torch.jit.load(str(path)).eval()
@@ -132,7 +132,7 @@ def onnx_backend(net, checkpoint: Path, run: Path, workdir: Path) -> tuple[Runne
         True
         >>> runner, path = onnx_backend(net, checkpoint, run, Path("outputs/work"))  # doctest: +SKIP
     """
-    from posenet_lab.models.export import onnx_session, run_onnx_all
+    from posenet_lab.models.deploy import onnx_session, run_onnx_all
 
     path = exported_file(net, checkpoint, run, "onnx", workdir)
     session = onnx_session(path)
@@ -157,7 +157,7 @@ def torch_export_backend(net, checkpoint: Path, run: Path, workdir: Path) -> tup
         True
         >>> runner, path = torch_export_backend(net, checkpoint, run, Path("outputs/work"))  # doctest: +SKIP
     """
-    from posenet_lab.models.export import as_arrays, export_program
+    from posenet_lab.models.deploy import as_arrays, export_program
 
     workdir.mkdir(parents=True, exist_ok=True)
     program = export_program(net, workdir / "model.pt2").module()
@@ -186,7 +186,7 @@ def inductor_backend(net, checkpoint: Path, run: Path, workdir: Path) -> tuple[R
         True
         >>> runner, runs_from = inductor_backend(net, checkpoint, run, Path("outputs/work"))  # doctest: +SKIP
     """
-    from posenet_lab.models.export import as_arrays, compile_for_inference
+    from posenet_lab.models.deploy import as_arrays, compile_for_inference
 
     compiled = compile_for_inference(net)
     return (lambda img1, img2, pose: as_arrays(compiled(img1, img2, pose))), "inductor"

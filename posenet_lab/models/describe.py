@@ -20,7 +20,7 @@ def count_parameters(model: nn.Module) -> int:
 
 def count_macs(model: nn.Module, batch: int = 1) -> int:
     """Multiply-accumulates of one forward pass at the model's image size (convolutions, matrix products)."""
-    from .export import example_inputs
+    from .deploy import example_inputs
 
     inputs = example_inputs(model, batch=batch)
     counter = FlopCounterMode(display=False)

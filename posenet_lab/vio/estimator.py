@@ -18,7 +18,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import is_number
-from posenet_lab.flight.run import pair_truth
+from posenet_lab.flight.replay import pair_truth
 from posenet_lab.geometry.frames import homo8_from_rotations
 from posenet_lab.sequences import Sequence
 

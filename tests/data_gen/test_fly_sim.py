@@ -1,4 +1,4 @@
-"""Simulated flights (``python -m data_gen.fly``): written, read back by the project's own readers, and checked.
+"""Simulated flights (``python -m data_gen.simulate``): written, read back by the project's own readers, and checked.
 
 Tiny flights (a second or less, 10 fps, few renders per exposure) keep these fast; the presets' speeds are
 checked over their full minute from the trajectory alone (no rendering).
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 import torch
 
-from data_gen import fly
+from data_gen import simulate as fly
 from data_gen.config import ConfigError
-from data_gen.flights.camera import CAMERA_TILTS_DEG, cam_R_body
+from data_gen.flights.camera_rig import CAMERA_TILTS_DEG, cam_R_body
 from data_gen.flights.sensors import true_range
 from data_gen.flights.settings import validate_flight
 from data_gen.flights.trajectory import GRAVITY
@@ -330,7 +330,7 @@ def test_same_command_same_bytes(tmp_path):
     fly.fly(compose("fly", [f"out={out}", *args]))
     first = file_digests(out)
     assert "provenance.yaml" in first and "left_images.txt" in first
-    result = subprocess.run([sys.executable, "-m", "data_gen.fly", f"out={out}", "overwrite=true", *args,
+    result = subprocess.run([sys.executable, "-m", "data_gen.simulate", f"out={out}", "overwrite=true", *args,
                              f"hydra.run.dir={tmp_path / 'hydra'}"], cwd=REPO,
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]

@@ -26,7 +26,7 @@ def test_command_line_generate_export_import_inspect(tmp_path):
     )
     assert "6 pairs" in out.stdout
     planar = tmp_path / "planar"
-    run_module("data_gen.export", f"root={native}", f"out={planar}", "format=posenet_planar", "progress=false",
+    run_module("data_gen.export_planar", f"root={native}", f"out={planar}", "format=posenet_planar", "progress=false",
                f"hydra.run.dir={tmp_path / 'hydra'}")
     files = sorted(p.name for p in (planar / "train" / "quick").iterdir())
     assert len(files) == 18 and files[0].endswith("-absolutePose.txt")
@@ -59,7 +59,7 @@ def test_export_overwrite_replaces_the_earlier_export_and_keeps_other_files(gene
     """Exporting 4 pairs over a 12-pair export leaves 4 pairs (not 16); a file the exporter did not write stays,
     and without overwrite=true the earlier export is left as it was."""
     from data_gen import planar
-    from data_gen.export import export
+    from data_gen.export_planar import export
 
     big, small = generate_cfg("num_pairs=12", out=tmp_path / "big"), generate_cfg("num_pairs=4", out=tmp_path / "small")
     generate(big)
@@ -86,7 +86,7 @@ def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_
     it; with skip_incomplete=true they leave that pair out (issue 13 item 5)."""
     from data_gen import planar
     from data_gen.datasets import open_pairs
-    from data_gen.export import export
+    from data_gen.export_planar import export
     from data_gen.import_planar import import_planar
     from posenet_lab.data import PairDataset
 
@@ -113,7 +113,7 @@ def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_
 
 def test_a_planar_pair_of_another_size_is_named(generate_cfg, tmp_path):
     from data_gen.datasets import open_pairs
-    from data_gen.export import export
+    from data_gen.export_planar import export
     from posenet_lab.data import PairDataset
 
     cfg = generate_cfg("num_pairs=4")

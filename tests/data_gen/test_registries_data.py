@@ -48,7 +48,7 @@ def test_unknown_format_names_the_setting_and_the_formats(tmp_path):
 
 
 def test_both_readers_give_the_same_pairs(tmp_path):
-    from data_gen.export import export
+    from data_gen.export_planar import export
 
     native = tmp_path / "native"
     generate(compose("generate", [f"out={native}", "progress=false", "workers=1", "chunk_size=2", "num_pairs=3",

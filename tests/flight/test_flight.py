@@ -13,7 +13,7 @@ from posenet_lab.configs import compose
 from posenet_lab.flight import ATTITUDE_SOURCES, build_attitude, run_flight, tilt_error_deg
 from posenet_lab.flight.attitude import AttitudeEstimate
 from posenet_lab.geometry.frames import interpolate_rotations
-from posenet_lab.flight.run import flight_metrics
+from posenet_lab.flight.replay import flight_metrics
 from posenet_lab.geometry import Intrinsics, homo8_translation
 from posenet_lab.methods import Estimate, OracleMethod, ZeroMethod
 from posenet_lab.sequences import CameraModel, Frames, ImuSamples, Sequence, open_sequence
@@ -116,7 +116,7 @@ def test_the_previous_prior_carries_a_constant_velocity_exactly(tmp_path):
             priors.append(pose[0, 5:].double().numpy())
             return super().estimate(pair, pose)
 
-    from posenet_lab.flight.run import pair_truth
+    from posenet_lab.flight.replay import pair_truth
 
     first = np.arange(5)
     truth = pair_truth(sequence, first, first + 1)

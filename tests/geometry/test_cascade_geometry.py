@@ -22,7 +22,7 @@ from posenet_lab.geometry import (
     with_translation,
     without_prior,
 )
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 
 from posenet_lab import calibrate as calibration
 from posenet_lab.configs import compose
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 from posenet_lab.models.uncertainty import CALIBRATION_KNOTS, LOG_SCALE_MAX, LOG_SCALE_MIN, GaussianScale
 from posenet_lab.runs import RunError, check_checkpoint_fits, find_checkpoint, load_network, write_config
 

@@ -18,7 +18,7 @@ from posenet_lab.configs import compose
 from posenet_lab.losses import SupervisedNLLLoss, TrainingBatch
 from posenet_lab.metrics.uncertainty import interval_halfwidth, uncertainty_metrics
 from posenet_lab.models import ModelConfigError
-from posenet_lab.models.export import example_inputs, export_onnx
+from posenet_lab.models.deploy import example_inputs, export_onnx
 from posenet_lab.models.uncertainty import LOG_SCALE_MAX, LOG_SCALE_MIN, GaussianScale, LaplaceScale
 from posenet_lab.runs import export_network, write_config
 

@@ -12,7 +12,7 @@ import torch
 from hydra.utils import instantiate
 
 from posenet_lab.configs import compose
-from posenet_lab.models.export import (
+from posenet_lab.models.deploy import (
     EXPORTER_LOGGERS,
     ONNX_OPSET,
     compile_for_inference,

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from posenet_lab.models import ModelConfigError, TiltNet, bodies
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 from posenet_lab.models.bodies import BODIES, Body, ConvStack, DenseStack, ResidualStack
 from posenet_lab.models.heads import HEADS
 from posenet_lab.models.paper import paper_row

@@ -12,7 +12,7 @@ import torch
 from posenet_lab.geometry import with_translation
 from posenet_lab.models import PoseNet
 from posenet_lab.models.describe import count_parameters
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 from posenet_lab.models.paper import ALIASES, PAPER_ROWS, format_millions, paper_row
 from posenet_lab.models.receptive_field import conv_output_size
 

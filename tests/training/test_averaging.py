@@ -11,7 +11,7 @@ from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 
 from posenet_lab.configs import compose
-from posenet_lab.models.export import example_inputs
+from posenet_lab.models.deploy import example_inputs
 from posenet_lab.runs import load_network, network_state
 from posenet_lab.train import train
 from posenet_lab.training.averaging import EMAWeightAveraging

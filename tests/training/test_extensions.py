@@ -247,7 +247,7 @@ def test_training_logs_the_warning_for_a_collapsed_network(tmp_path, tiny_data, 
 
 def test_tilt_network_cascade_returns_the_tilt_and_its_warp():
     net = instantiate(compose("train", ["model=table4_row1"]).model).eval()
-    from posenet_lab.models.export import example_inputs
+    from posenet_lab.models.deploy import example_inputs
 
     img1, img2, pose = example_inputs(net, batch=2)
     with torch.no_grad():

@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from posenet_lab.configs import compose
-from posenet_lab.models.export import example_inputs, onnx_session, run_onnx
+from posenet_lab.models.deploy import example_inputs, onnx_session, run_onnx
 from posenet_lab.models.paper import ALIASES
 from posenet_lab.summary import model_names
 from posenet_lab.train import ConfigError, train

@@ -86,7 +86,7 @@ def test_translation_model_is_the_conventions_t_for_constant_acceleration():
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory) -> Path:
     """An 8-second simulated figure-8 with drag (EuRoC layout, frames at 10 Hz), written once."""
-    from data_gen.fly import fly
+    from data_gen.simulate import fly
 
     out = tmp_path_factory.mktemp("vio") / "figure8"
     fly(compose("fly", [f"out={out}", *FLIGHT]))

@@ -74,7 +74,7 @@ class EurocReader:
 
     def read_range(self, path: Path) -> RangeSamples:
         """``range0/data.csv``: ns, distance (m) along the range finder's axis (not in EuRoC itself; rigs with a
-        downward range finder, and data_gen.fly, write it)."""
+        downward range finder, and data_gen.simulate, write it)."""
         rows, lines = read_table(path, 2, delimiter=",", what="range table")
         t = np.array([int(row[0]) for row in rows], dtype=np.int64) * 1e-9
         check_increasing(t, path, lines, "range")

@@ -1,4 +1,4 @@
-"""``python -m data_gen.export root=DIR out=DIR2 format=posenet_planar``: a native data set as PoseNet_Planar
+"""``python -m data_gen.export_planar root=DIR out=DIR2 format=posenet_planar``: a native data set as PoseNet_Planar
 folders ``DIR2/<split>/<preset>/<index>_<texture>-img_1.png`` ... (the published layout)."""
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def export(cfg: DictConfig) -> Path:
     for new in staging.iterdir():
         new.replace(folder / new.name)
     staging.rmdir()
-    print(f"data_gen.export: {len(pairs)} pairs written to {folder}")
+    print(f"data_gen.export_planar: {len(pairs)} pairs written to {folder}")
     return folder
 
 

@@ -1,4 +1,4 @@
-"""Simulate a flight: ``python -m data_gen.fly flight=<preset> out=DIR [format=euroc|uzh_fpv]
+"""Simulate a flight: ``python -m data_gen.simulate flight=<preset> out=DIR [format=euroc|uzh_fpv]
 [camera=down|tilted45] [seed=S] [duration_s=...]``.
 
 A quadrotor-consistent trajectory over a large textured floor (``conf/flight/``: hover, figure8, shuttle and
@@ -44,7 +44,7 @@ def provenance(plan: Plan, floor, stats: dict) -> dict:
     for key in RUN_SETTINGS:
         config.pop(key, None)
     return {
-        "generator": "data_gen.fly",
+        "generator": "data_gen.simulate",
         "package_version": __version__,
         "seed": int(plan.cfg.seed),
         "config": config,
@@ -118,7 +118,7 @@ def fly(cfg: DictConfig) -> dict:
         "frames_per_s": round(len(plan.frame_ns) / elapsed, 2) if elapsed > 0 else None,
         **stats,
     }
-    print(f"data_gen.fly: {summary['frames']} frames ({plan.format}, camera={plan.camera_name}, "
+    print(f"data_gen.simulate: {summary['frames']} frames ({plan.format}, camera={plan.camera_name}, "
           f"{plan.renders} renders each) in {elapsed:.1f} s ({summary['frames_per_s']} frames/s) -> {plan.out}; "
           f"|v|/h mean {stats['mean_speed_over_height_per_s']} max {stats['max_speed_over_height_per_s']} 1/s")
     return summary
