@@ -56,13 +56,14 @@ def fly(cfg: DictConfig) -> dict:
     methods = {}
     if run_dir is not None:
         methods["network"] = build_method("network", settings)
-    for name in names:
+    wanted = names + ["zero"] + (["oracle"] if prior is Prior.TRUTH else [])
+    for name in wanted:
         # Feature methods on equalised frames are called <name>_eq.
         shown = f"{name}_eq" if cfg.equalize and name in FEATURES.names() else name
-        methods.setdefault(shown, build_method(name, settings))
-    methods.setdefault("zero", build_method("zero", settings))
-    if prior is Prior.TRUTH:
-        methods.setdefault("oracle", build_method("oracle", settings))
+        if shown not in methods:
+            methods[shown] = build_method(name, settings)
+    if "oracle" in methods and sequence.ground_truth is None:
+        raise FlightError(f"the method oracle needs ground truth; sequence {sequence.name!r} has none")
     target = camera_of(methods, Intrinsics())
 
     estimate = attitude_source.estimate(sequence)
