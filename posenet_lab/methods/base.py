@@ -221,7 +221,7 @@ class MethodSettings:
             raise MethodError(f"ransac.threshold_px={threshold!r} must be a positive number of pixels")
         if not isinstance(cfg.equalize, bool):
             raise MethodError(f"equalize={cfg.equalize!r} must be true or false")
-        from .network import BACKENDS  # noqa: PLC0415 - the backends import this module
+        from .network import BACKENDS  # imported here: the backends import this module
 
         try:
             BACKENDS.get(str(cfg.backend))
