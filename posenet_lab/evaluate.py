@@ -55,90 +55,22 @@ def noisy_inputs(homo8: torch.Tensor, cfg: DictConfig, prior: Prior, generator: 
 
 
 def evaluate(cfg: DictConfig) -> dict:
-    """Run every method over the data set; returns the metrics written to ``metrics.json``."""
-    try:
-        prior = Prior.parse(cfg.prior, (Prior.ZERO, Prior.TRUTH))
-        names = method_names(cfg.baselines)  # every method is checked before any work (the message lists them)
-        settings = MethodSettings.from_config(cfg, None, Path("."))
-    except MethodError as error:
-        raise EvaluationError(str(error)) from None
-    for setting in ("data.limit", "window"):
-        value = OmegaConf.select(cfg, setting)
-        if value is not None and not is_whole(value):
-            raise EvaluationError(f"{setting}={value!r} must be a whole number >= 1"
-                                  + (" (or null for every pair)" if setting == "data.limit" else ""))
+    """Check every setting, build the methods, run them over the data set, score and write; returns the metrics
+    written to ``metrics.json``."""
+    prior, names, settings = checked_settings(cfg)
     root = Path(cfg.data.root)
     dataset = PairDataset(root, cfg.data.format, cfg.data.target, bool(cfg.data.get("skip_incomplete", False)))
     run_dir = resolve_run(cfg.run)
     name = cfg.data.name or dataset_name(root)
     out = Path(cfg.out) if cfg.out else (run_dir / "eval" / name if run_dir else Path("outputs/eval") / name)
-    settings = dataclasses.replace(settings, run=run_dir, workdir=out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise EvaluationError(f"cannot write the evaluation into {str(out)!r} ({error.strerror or error})"
                               + ("" if cfg.out else "; the run folder may be read-only: pass out=DIR")) from None
-
-    methods = {"zero": build_method("zero", settings)}
-    if run_dir is not None:
-        if not (run_dir / "checkpoints").exists():
-            raise RunError(f"run folder {str(run_dir)!r} has no checkpoints/ folder (train it first)")
-        methods["network"] = network = build_method("network", settings)
-        if tuple(dataset.image_hw) != tuple(network.net.image_hw):
-            raise EvaluationError(
-                f"data.root={str(root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} but the run's "
-                f"model {network.net.name!r} takes {network.net.image_hw[0]}x{network.net.image_hw[1]}"
-            )
-    for n in names:
-        if n not in methods:
-            methods[n] = build_method(n, settings)
-    # The camera the network was built for, or the 90° camera of the data's image size for baselines alone.
-    K = camera_of(methods, default_intrinsics(dataset.image_hw, None)).matrix().numpy()
-    limit = int(cfg.data.limit) if cfg.data.limit else len(dataset)
-    indices = list(range(min(limit, len(dataset))))
-    loader = DataLoader(torch.utils.data.Subset(dataset, indices), batch_size=int(cfg.batch_size), shuffle=False)
-
-    generator = torch.Generator().manual_seed(int(cfg.seed))
-    truth, inputs, index = [], [], []
-    predictions, failures, seconds = ({n: [] for n in methods} for _ in range(3))
-    sigmas = []  # the network's predicted standard deviations, when it has an uncertainty head
-    for batch in loader:
-        homo8 = batch["homo8"].double()
-        pose = noisy_inputs(homo8, cfg, prior, generator).float()
-        truth.append(homo8.numpy())
-        inputs.append(pose.numpy())
-        index.append(batch["index"].numpy())
-        pair = Pair(batch["img1"], batch["img2"], K, homo8_translation(homo8).numpy())
-        for n, method in methods.items():
-            start = time.perf_counter()
-            estimate = method.estimate(pair, pose)
-            seconds[n].append((time.perf_counter() - start, len(pair)))
-            predictions[n].append(estimate.t)
-            failures[n].append(~estimate.ok)
-            if n == "network" and estimate.sigma is not None:
-                sigmas.append(estimate.sigma)
-    truth_all = np.concatenate(truth)
-    index_all = np.concatenate(index)
-    sources = dataset.sources()
-    sources = None if sources is None else [sources[i] for i in index_all]
-    window = int(cfg.window)
-    results: dict = {"data": str(root), "pairs": len(truth_all), "target": cfg.data.target,
-                     "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": prior.value, "window": window}
-    arrays = {"homo8_true": truth_all, "pose_input": np.concatenate(inputs), "index": index_all}
-    if "network" in methods:
-        results.update(run=str(run_dir), checkpoint=str(methods["network"].checkpoint), backend=cfg.backend)
-    summary = {n: (np.concatenate(predictions[n]), np.concatenate(failures[n]), seconds[n]) for n in methods}
-    for method, (t_pred, failed, timing) in summary.items():
-        results[method] = method_metrics(t_pred, truth_all, failed, timing, window, sources, index_all)
-        arrays[f"t_{method}"] = t_pred
-        arrays[f"failed_{method}"] = failed
-    if sigmas:
-        arrays["sigma_network"] = np.concatenate(sigmas)
-        results["network"]["uncertainty"] = network_uncertainty(arrays, methods["network"].net, window, out, name)
-    if cfg.plots is True or (cfg.plots == "auto" and cfg.data.format == "native" and _is_sweep(root)):
-        from posenet_lab.reporting.sweep_plots import sweep_plots
-
-        results["plots"] = [str(p) for p in sweep_plots(root, arrays, summary, out, window)]
+    methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out), dataset)
+    collected = run_methods(methods, dataset, cfg, prior)
+    results, arrays, summary = score(collected, methods, dataset, cfg, prior, out, name)
     np.savez_compressed(out / "predictions.npz", **arrays)
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")
@@ -149,6 +81,108 @@ def evaluate(cfg: DictConfig) -> dict:
             log_to_tensorboard(Run(run_dir), name, results, list(methods), tensorboard)
         except OSError as error:
             log.warning("the evaluation is in %s, but not in the run's TensorBoard (%s)", out, error)
+    print_summary(out, results, list(methods))
+    return results
+
+
+def checked_settings(cfg: DictConfig) -> tuple[Prior, list[str], MethodSettings]:
+    """The prior, the methods asked for and their settings, every one checked before any work (the message names
+    the setting)."""
+    try:
+        prior = Prior.parse(cfg.prior, (Prior.ZERO, Prior.TRUTH))
+        names = method_names(cfg.baselines)
+        settings = MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
+        raise EvaluationError(str(error)) from None
+    for setting in ("data.limit", "window"):
+        value = OmegaConf.select(cfg, setting)
+        if value is not None and not is_whole(value):
+            raise EvaluationError(f"{setting}={value!r} must be a whole number >= 1"
+                                  + (" (or null for every pair)" if setting == "data.limit" else ""))
+    return prior, names, settings
+
+
+def build_methods(names: list[str], settings: MethodSettings, dataset: PairDataset) -> dict:
+    """``zero``, the run's ``network`` (checked to take the data's image size) and the methods ``names``."""
+    methods = {"zero": build_method("zero", settings)}
+    run_dir = settings.run
+    if run_dir is not None:
+        if not (run_dir / "checkpoints").exists():
+            raise RunError(f"run folder {str(run_dir)!r} has no checkpoints/ folder (train it first)")
+        methods["network"] = network = build_method("network", settings)
+        if tuple(dataset.image_hw) != tuple(network.net.image_hw):
+            raise EvaluationError(
+                f"data.root={str(dataset.root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} but the "
+                f"run's model {network.net.name!r} takes {network.net.image_hw[0]}x{network.net.image_hw[1]}"
+            )
+    for n in names:
+        if n not in methods:
+            methods[n] = build_method(n, settings)
+    return methods
+
+
+def run_methods(methods: dict, dataset: PairDataset, cfg: DictConfig, prior: Prior) -> dict:
+    """Every method on every batch of the (first ``data.limit``) pairs: per method its ``t``, failures, timings and
+    (the network's) sigma, and the truth, inputs and indices of the pairs."""
+    # The camera the network was built for, or the 90° camera of the data's image size for baselines alone.
+    K = camera_of(methods, default_intrinsics(dataset.image_hw, None)).matrix().numpy()
+    limit = int(cfg.data.limit) if cfg.data.limit else len(dataset)
+    indices = list(range(min(limit, len(dataset))))
+    loader = DataLoader(torch.utils.data.Subset(dataset, indices), batch_size=int(cfg.batch_size), shuffle=False)
+    generator = torch.Generator().manual_seed(int(cfg.seed))
+    out = {key: [] for key in ("truth", "inputs", "index", "sigma")}
+    out.update({key: {n: [] for n in methods} for key in ("t", "failed", "seconds")})
+    for batch in loader:
+        homo8 = batch["homo8"].double()
+        pose = noisy_inputs(homo8, cfg, prior, generator).float()
+        out["truth"].append(homo8.numpy())
+        out["inputs"].append(pose.numpy())
+        out["index"].append(batch["index"].numpy())
+        pair = Pair(batch["img1"], batch["img2"], K, homo8_translation(homo8).numpy())
+        for n, method in methods.items():
+            start = time.perf_counter()
+            estimate = method.estimate(pair, pose)
+            out["seconds"][n].append((time.perf_counter() - start, len(pair)))
+            out["t"][n].append(estimate.t)
+            out["failed"][n].append(~estimate.ok)
+            if n == "network" and estimate.sigma is not None:
+                out["sigma"].append(estimate.sigma)
+    return out
+
+
+def score(collected: dict, methods: dict, dataset: PairDataset, cfg: DictConfig, prior: Prior, out: Path,
+          name: str) -> tuple[dict, dict, dict]:
+    """``metrics.json``'s content, ``predictions.npz``'s arrays and per method ``(t, failed, timing)``."""
+    truth = np.concatenate(collected["truth"])
+    index = np.concatenate(collected["index"])
+    sources = dataset.sources()
+    sources = None if sources is None else [sources[i] for i in index]
+    window = int(cfg.window)
+    results: dict = {"data": str(dataset.root), "pairs": len(truth), "target": cfg.data.target,
+                     "attitude_noise_deg": float(cfg.attitude_noise_deg), "prior": prior.value, "window": window}
+    arrays = {"homo8_true": truth, "pose_input": np.concatenate(collected["inputs"]), "index": index}
+    if "network" in methods:
+        results.update(run=methods["network"].provenance["run"], checkpoint=str(methods["network"].checkpoint),
+                       backend=cfg.backend)
+    summary = {n: (np.concatenate(collected["t"][n]), np.concatenate(collected["failed"][n]),
+                   collected["seconds"][n]) for n in methods}
+    for method, (t_pred, failed, timing) in summary.items():
+        results[method] = method_metrics(t_pred, truth, failed, timing, window, sources, index)
+        arrays[f"t_{method}"] = t_pred
+        arrays[f"failed_{method}"] = failed
+    if collected["sigma"]:
+        arrays["sigma_network"] = np.concatenate(collected["sigma"])
+        results["network"]["uncertainty"] = network_uncertainty(arrays, methods["network"].net, window, out, name)
+    root = Path(dataset.root)
+    if cfg.plots is True or (cfg.plots == "auto" and cfg.data.format == "native" and _is_sweep(root)):
+        from posenet_lab.reporting.sweep_plots import sweep_plots
+
+        results["plots"] = [str(p) for p in sweep_plots(root, arrays, summary, out, window)]
+    return results, arrays, summary
+
+
+def print_summary(out: Path, results: dict, methods: list[str]) -> None:
+    """``EVAL_DIR`` and one line per method (and the network's sigma and error budget)."""
     print(f"EVAL_DIR {out}")
     if "uncertainty" in results.get("network", {}):
         u = results["network"]["uncertainty"]
@@ -163,7 +197,6 @@ def evaluate(cfg: DictConfig) -> dict:
               f"failures {r['failure_rate']:.3f}")
     if "network" in results:
         print(f"  network: {describe(results['network']['error_budget'])}")
-    return results
 
 
 def network_uncertainty(arrays: dict, net, window: int, out: Path, data_name: str) -> dict:
