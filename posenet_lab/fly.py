@@ -37,13 +37,9 @@ class FlightError(ValueError):
 
 
 def fly(cfg: DictConfig) -> dict:
-    """Check every setting, open the flight, run every method; returns what ``metrics.json`` holds."""
-    try:
-        prior = Prior.parse(cfg.prior)
-        names = method_names(cfg.baselines)
-        settings = MethodSettings.from_config(cfg, None, Path("."))
-    except MethodError as error:
-        raise FlightError(str(error)) from None
+    """Check every setting, open the flight, run every method, score and write; returns what ``metrics.json``
+    holds."""
+    prior, names, settings = checked_settings(cfg)
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
     run_dir = resolve_run(cfg.run)
     if run_dir is not None:
@@ -52,22 +48,11 @@ def fly(cfg: DictConfig) -> dict:
     variant = f"prior_{prior.value}_attitude_{cfg.attitude}" + ("_eq" if cfg.equalize else "")
     out = Path(cfg.out) if cfg.out else (Run(run_dir).path if run_dir else Path("outputs")) / "fly" / \
         sequence.name / variant
-    settings = dataclasses.replace(settings, run=run_dir, workdir=out / "work")
-    methods = {}
-    if run_dir is not None:
-        methods["network"] = build_method("network", settings)
-    wanted = names + ["zero"] + (["oracle"] if prior is Prior.TRUTH else [])
-    for name in wanted:
-        # Feature methods on equalised frames are called <name>_eq.
-        shown = f"{name}_eq" if cfg.equalize and name in FEATURES.names() else name
-        if shown not in methods:
-            methods[shown] = build_method(name, settings)
-    if "oracle" in methods and sequence.ground_truth is None:
-        raise FlightError(f"the method oracle needs ground truth; sequence {sequence.name!r} has none")
+    methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out / "work"), prior,
+                            bool(cfg.equalize), sequence)
     target = camera_of(methods, Intrinsics())
 
-    estimate = attitude_source.estimate(sequence)
-    world_R_imu = estimate.at(sequence.frames.t)
+    world_R_imu = attitude_source.estimate(sequence).at(sequence.frames.t)
     cam_R_world = sequence.cam_R_imu @ world_R_imu.transpose(0, 2, 1)
     frames = (int(cfg.frames.start), None if cfg.frames.stop is None else int(cfg.frames.stop), int(cfg.frames.step))
     with torch.inference_mode():
@@ -89,13 +74,41 @@ def fly(cfg: DictConfig) -> dict:
     if cfg.plots:
         plot_flight(out / "v_over_d.png", result, sequence.frames.t, world_R_cam2,
                     f"{sequence.name}: v/d per world axis (prior={cfg.prior}, attitude={cfg.attitude})")
+    print_summary(out, metrics, list(methods))
+    return metrics
+
+
+def checked_settings(cfg: DictConfig) -> tuple[Prior, list[str], MethodSettings]:
+    """The prior, the methods asked for and their settings, checked before any work (the message names them)."""
+    try:
+        return Prior.parse(cfg.prior), method_names(cfg.baselines), MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
+        raise FlightError(str(error)) from None
+
+
+def build_methods(names: list[str], settings: MethodSettings, prior: Prior, equalize: bool, sequence) -> dict:
+    """The run's ``network``, the methods ``names`` (feature methods on equalised frames called ``<name>_eq``),
+    ``zero``, and with ``prior=truth`` the ``oracle``; each built once."""
+    methods = {}
+    if settings.run is not None:
+        methods["network"] = build_method("network", settings)
+    for name in names + ["zero"] + (["oracle"] if prior is Prior.TRUTH else []):
+        shown = f"{name}_eq" if equalize and name in FEATURES.names() else name
+        if shown not in methods:
+            methods[shown] = build_method(name, settings)
+    if "oracle" in methods and sequence.ground_truth is None:
+        raise FlightError(f"the method oracle needs ground truth; sequence {sequence.name!r} has none")
+    return methods
+
+
+def print_summary(out: Path, metrics: dict, methods: list[str]) -> None:
+    """``FLY_DIR`` and one line per method."""
     print(f"FLY_DIR {out}")
     for name in methods:
         m = metrics[name]
         rmse = [m.get(f"rmse_v_over_d_{a}") for a in "xyz"]
         shown = np.round(rmse, 4).tolist() if None not in rmse else "-"
         print(f"  {name:10s} RMSE v/d {shown}  failures {m['failure_rate']:.3f}")
-    return metrics
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="fly_eval")
