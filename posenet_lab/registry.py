@@ -67,6 +67,10 @@ class Registry(Generic[T]):
         self._available.pop(name, None)
         self._absent_reason.pop(name, None)
 
+    def absent_reason(self, name: str) -> str:
+        """Why ``name`` is not usable on this machine (empty where it is, or no reason was registered)."""
+        return self._absent_reason.get(name, "")
+
     def __contains__(self, name: object) -> bool:
         return name in self._entries and self._available.get(name, lambda: True)()
 

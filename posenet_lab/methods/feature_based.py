@@ -74,7 +74,7 @@ class FeatureMethod:
 def _register(name: str) -> None:
     METHODS.add(name, lambda settings: FeatureMethod(name, settings),
                 available=lambda: name in MATCHERS,
-                absent_reason=MATCHERS._absent_reason.get(name, ""))
+                absent_reason=MATCHERS.absent_reason(name))
 
 
 for _name in MATCHERS.names():

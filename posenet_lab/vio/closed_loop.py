@@ -87,8 +87,7 @@ def closed_loop(cfg: DictConfig) -> dict:
         raise VioError(f"the network takes {camera.width}x{camera.height} images with K={camera.matrix().tolist()}"
                        f", the simulated camera is {plan.camera.width}x{plan.camera.height} (euroc.*): set euroc.* to "
                        "the network's camera")
-    measure = None if method is None else measure_with(method, K,
-                                                        str(cfg.vio.get("network_sigma", "predicted")) == "predicted")
+    measure = None if method is None else measure_with(method, K, settings.predicted_sigma)
     textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
     floor, renderer = make_renderer(plan, all_render_poses(plan), textures)
 

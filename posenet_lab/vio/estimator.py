@@ -39,6 +39,7 @@ class VioSettings:
     init: str = "rest"            # rest: zero velocity, height from the first range reading | truth: the ground truth's
     init_velocity_std: float = 3.0
     init_height_std: float = 0.1
+    predicted_sigma: bool = True  # network_sigma=predicted: fuse a method's own sigma where it gives one
 
 
 @dataclass
@@ -95,7 +96,7 @@ def settings_from(cfg: DictConfig) -> VioSettings:
     noise = {k: (tuple(float(x) for x in v) if OmegaConf.is_list(v) else float(v)) for k, v in node.noise.items()}
     return VioSettings(float(node.drag_per_s), NoiseSettings(**noise),
                        float(node.gate_probability), str(node.init), float(node.init_velocity_std),
-                       float(node.init_height_std))
+                       float(node.init_height_std), str(node.get("network_sigma", "predicted")) == "predicted")
 
 
 def check_inputs(sequence: Sequence, needs: str) -> None:

@@ -54,7 +54,7 @@ def vio(cfg: DictConfig) -> dict:
     method_settings = dataclasses.replace(method_settings, run=run_dir, workdir=out / "work")
     visions = {name: build_vision(name, method_settings) for name in sorted(names, key=lambda n: n != "network")}
     target = camera_of({n: m for n, m in visions.items() if m is not None}, Intrinsics())
-    use_sigma = str(cfg.vio.get("network_sigma", "predicted")) == "predicted"
+    use_sigma = settings.predicted_sigma
     measures = {n: None if m is None else measure_with(m, target.matrix().numpy(), use_sigma)
                 for n, m in visions.items()}
     provenance = vision_provenance(visions, use_sigma)
