@@ -8,9 +8,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from posenet_lab.configs import ConfigError, is_whole
+from posenet_lab.data.store import config_digest
 from posenet_lab.geometry import Intrinsics
-
-from .store import config_digest
 
 SPLITS = ("train", "val", "test")
 SPLIT_STREAM = {name: k for k, name in enumerate(SPLITS)}

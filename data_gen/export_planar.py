@@ -11,9 +11,8 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 from posenet_lab.cli import reports_errors
-
-from . import planar
-from .datasets import NativePairs
+from posenet_lab.data import planar
+from posenet_lab.data.formats import NativePairs
 
 
 def export(cfg: DictConfig) -> Path:

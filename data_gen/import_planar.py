@@ -12,10 +12,10 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 from posenet_lab.cli import reports_errors
+from posenet_lab.data import store
+from posenet_lab.data.formats import PlanarPairs
 from posenet_lab.geometry import Intrinsics
 
-from . import store
-from .datasets import PlanarPairs
 from .pairs import PairRecord, mean_gradient
 
 

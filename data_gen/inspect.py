@@ -12,9 +12,9 @@ import hydra
 from omegaconf import DictConfig
 
 from posenet_lab.cli import reports_errors
+from posenet_lab.data.formats import open_pairs
 from posenet_lab.geometry import Intrinsics
 
-from .datasets import open_pairs
 from .statistics import dataset_statistics, preview
 
 

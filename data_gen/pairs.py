@@ -15,7 +15,9 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from . import kinematics, render, store
+from posenet_lab.data import store
+
+from . import kinematics, render
 from .config import SPLIT_STREAM, intrinsics_of
 from .textures import UnreadableTexture, build_texture_source
 

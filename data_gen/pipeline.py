@@ -14,9 +14,9 @@ import torch
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from posenet_lab.data import store
 from posenet_lab.machine import usable_cores
 
-from . import store
 from .config import identity, intrinsics_of, kill_after_chunks, validate
 from .pairs import generate_in_worker, init_worker
 from .textures import build_texture_source

@@ -58,7 +58,7 @@ def photometric_errors(
 
 
 def dataset_statistics(pairs, intrinsics: Intrinsics, max_pairs: int | None = None, batch_size: int = 64) -> dict:
-    """Flow and photometric statistics of ``pairs`` (any :mod:`data_gen.datasets` reader)."""
+    """Flow and photometric statistics of ``pairs`` (any :mod:`posenet_lab.data.formats` reader)."""
     count = len(pairs) if max_pairs is None else min(len(pairs), int(max_pairs))
     if count == 0:
         raise ValueError("the data set holds no pair")

@@ -1,7 +1,7 @@
 """``python -m data_gen.verify root=DIR``: check every chunk of a native data set (after copying it, say).
 
 Each Blosc chunk file's length is checked against its header first (a truncated chunk would crash the decoder,
-see :func:`data_gen.store.check_chunk`), then every chunk is decoded. Prints one line per bad chunk and exits
+see :func:`posenet_lab.data.store.check_chunk`), then every chunk is decoded. Prints one line per bad chunk and exits
 with status 1 if there is any; a data set that is whole prints ``ok`` with its counts.
 """
 
@@ -11,8 +11,7 @@ import sys
 from pathlib import Path
 
 from posenet_lab.cli import parse_options
-
-from . import store
+from posenet_lab.data import store
 
 
 def verify(root: str | Path) -> list[str]:

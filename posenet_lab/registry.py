@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
@@ -95,6 +95,29 @@ class Registry(Generic[T]):
 
     def __repr__(self) -> str:
         return f"Registry({self.what!r}, {self.names()})"
+
+
+class RegistryNames(Sequence[str]):
+    """The names of a registry's entries usable here, read at each use (so an entry registered later is listed
+    too); indexes, compares and prints like the tuple of those names."""
+
+    def __init__(self, registry: Registry) -> None:
+        self._registry = registry
+
+    def __getitem__(self, index):
+        return tuple(self._registry.available())[index]
+
+    def __len__(self) -> int:
+        return len(self._registry.available())
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._registry
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
 
 
 def import_submodules(package: str) -> list[str]:

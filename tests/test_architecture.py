@@ -108,9 +108,11 @@ def test_the_conventions_live_in_the_repository():
     assert "homo8" in text and "t_cam2" in text
 
 
-# What the data generator may use of posenet_lab: the geometry, the registries and the small common core.
+# What the data generator may use of posenet_lab: the geometry, the registries, the on-disk formats it writes and
+# the small common core.
 GENERATOR_CORE = ("posenet_lab.geometry", "posenet_lab.registry", "posenet_lab.configs", "posenet_lab.cli",
-                  "posenet_lab.errors", "posenet_lab.machine", "posenet_lab.sequences.sequence")
+                  "posenet_lab.errors", "posenet_lab.machine", "posenet_lab.sequences.sequence",
+                  "posenet_lab.data.store", "posenet_lab.data.planar", "posenet_lab.data.formats")
 
 
 def test_the_generator_depends_on_the_core_of_posenet_lab_only():
@@ -119,7 +121,9 @@ def test_the_generator_depends_on_the_core_of_posenet_lab_only():
         if not name.startswith("data_gen"):
             continue
         used = {m for m in imported_modules(path, name) if m.startswith("posenet_lab.")}
-        outside = sorted(m for m in used if not m.startswith(GENERATOR_CORE) and m != "posenet_lab.__version__")
+        # posenet_lab.data itself: its package file imports nothing until a loader is asked for (PEP 562)
+        outside = sorted(m for m in used if not m.startswith(GENERATOR_CORE)
+                         and m not in ("posenet_lab.__version__", "posenet_lab.data"))
         if outside:
             offenders[name] = outside
     assert not offenders, f"data_gen modules reaching beyond posenet_lab's core: {offenders}"
@@ -131,7 +135,8 @@ def test_the_generator_apps_load_no_network():
 
     apps = sorted(m for m in app_modules() if m.startswith("data_gen"))
     code = (f"import sys\nfor m in {apps!r}: __import__(m)\n"
-            "print(sorted(m for m in sys.modules if m.startswith(('posenet_lab.models', 'posenet_lab.training'))))")
+            "print(sorted(m for m in sys.modules if m.startswith(('posenet_lab.models', 'posenet_lab.training',\n"
+            "                                                    'posenet_lab.data.datamodule', 'lightning'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "[]", out.stdout
 

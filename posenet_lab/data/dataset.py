@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from data_gen.datasets import DATA_FORMATS, open_pairs
+from .formats import DATA_FORMATS, open_pairs
 from posenet_lab.geometry import TARGETS, pair_homo8
 
 

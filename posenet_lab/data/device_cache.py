@@ -16,7 +16,7 @@ import numpy as np
 import torch
 from torch.utils.data import SequentialSampler
 
-from data_gen.datasets import open_pairs
+from .formats import open_pairs
 from posenet_lab.geometry import pair_homo8
 
 from .dataset import PairDataset

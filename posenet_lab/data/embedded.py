@@ -9,7 +9,7 @@ from omegaconf import DictConfig
 
 from data_gen.config import identity, validate
 from data_gen.pipeline import generate
-from data_gen.store import DatasetError, open_native
+from .store import DatasetError, open_native
 from posenet_lab.configs import compose
 
 log = logging.getLogger(__name__)

@@ -8,9 +8,9 @@ import torch
 import zarr
 from PIL import Image
 
-from data_gen import store
+from posenet_lab.data import store
 from data_gen.config import ConfigError
-from data_gen.datasets import NativePairs
+from posenet_lab.data.formats import NativePairs
 from data_gen.generate import generate
 from data_gen.pairs import PairGenerator
 from data_gen.statistics import dataset_statistics

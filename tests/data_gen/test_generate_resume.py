@@ -12,8 +12,8 @@ import pytest
 import zarr
 from PIL import Image
 
-from data_gen import store
-from data_gen.datasets import NativePairs
+from posenet_lab.data import store
+from posenet_lab.data.formats import NativePairs
 from data_gen.generate import generate
 from posenet_lab.configs import compose as compose_config
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from data_gen.datasets import NativePairs
+from posenet_lab.data.formats import NativePairs
 from data_gen.generate import generate
 from data_gen.statistics import dataset_statistics
 from posenet_lab.configs import compose as compose_config
@@ -58,7 +58,7 @@ def test_import_of_published_fixture_pairs(planar_fixture_root, tmp_path):
 def test_export_overwrite_replaces_the_earlier_export_and_keeps_other_files(generate_cfg, tmp_path):
     """Exporting 4 pairs over a 12-pair export leaves 4 pairs (not 16); a file the exporter did not write stays,
     and without overwrite=true the earlier export is left as it was."""
-    from data_gen import planar
+    from posenet_lab.data import planar
     from data_gen.export_planar import export
 
     big, small = generate_cfg("num_pairs=12", out=tmp_path / "big"), generate_cfg("num_pairs=4", out=tmp_path / "small")
@@ -84,8 +84,8 @@ def test_export_overwrite_replaces_the_earlier_export_and_keeps_other_files(gene
 def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_path):
     """import_planar, inspect and evaluate refuse a PoseNet_Planar folder with a pair missing an image, naming
     it; with skip_incomplete=true they leave that pair out (issue 13 item 5)."""
-    from data_gen import planar
-    from data_gen.datasets import open_pairs
+    from posenet_lab.data import planar
+    from posenet_lab.data.formats import open_pairs
     from data_gen.export_planar import export
     from data_gen.import_planar import import_planar
     from posenet_lab.data import PairDataset
@@ -112,7 +112,7 @@ def test_a_planar_pair_missing_a_file_is_named_unless_skipped(generate_cfg, tmp_
 
 
 def test_a_planar_pair_of_another_size_is_named(generate_cfg, tmp_path):
-    from data_gen.datasets import open_pairs
+    from posenet_lab.data.formats import open_pairs
     from data_gen.export_planar import export
     from posenet_lab.data import PairDataset
 

@@ -181,7 +181,7 @@ def test_warp_exports_with_dynamic_batch():
 
 def test_fixture_ground_truth_warp_explains_pairs(planar_fixture_root):
     """Warping image 2 by the ground truth cuts the photometric error >= 10x against derotation alone."""
-    from data_gen.datasets import PlanarPairs
+    from posenet_lab.data.formats import PlanarPairs
     from data_gen.statistics import photometric_errors
 
     pairs = PlanarPairs(planar_fixture_root)

@@ -11,13 +11,12 @@ cheapest read together; 1 when reading pairs one by one costs nothing more).
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from posenet_lab.geometry import Intrinsics
-from posenet_lab.registry import Registry
+from posenet_lab.registry import Registry, RegistryNames
 
 from . import planar, store
 
@@ -115,29 +114,6 @@ class PlanarPairs:
     def sources(self) -> None:
         """PoseNet_Planar folders do not record what a pair shows."""
         return None
-
-
-class RegistryNames(Sequence[str]):
-    """The names of a registry's entries usable here, read at each use (so an entry registered later is listed
-    too); indexes, compares and prints like the tuple of those names."""
-
-    def __init__(self, registry: Registry) -> None:
-        self._registry = registry
-
-    def __getitem__(self, index):
-        return tuple(self._registry.available())[index]
-
-    def __len__(self) -> int:
-        return len(self._registry.available())
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._registry
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, Sequence) and tuple(self) == tuple(other)
-
-    def __repr__(self) -> str:
-        return repr(tuple(self))
 
 
 # The format names, derived from the registry (never listed by hand).
