@@ -23,7 +23,7 @@ from posenet_lab.baselines import FeatureBaseline, available
 from posenet_lab.configs import compose
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import Intrinsics, without_prior
-from posenet_lab.metrics.evaluation import method_metrics
+from posenet_lab.metrics.pair_epe import method_metrics
 
 
 def main() -> None:

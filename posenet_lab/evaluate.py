@@ -25,7 +25,7 @@ from posenet_lab.configs import is_whole
 from posenet_lab.data import PairDataset
 from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
 from posenet_lab.metrics.error_budget import describe
-from posenet_lab.metrics.evaluation import method_metrics
+from posenet_lab.metrics.pair_epe import method_metrics
 from posenet_lab.models.cascade_io import default_intrinsics
 from posenet_lab.methods import MethodError, MethodSettings, Pair, Prior, build_method, camera_of, method_names
 from posenet_lab.runs import Run, RunError, resolve_run, run_config
