@@ -27,7 +27,7 @@ from posenet_lab.runs import resolve_run
 from posenet_lab.sequences import open_sequence
 from posenet_lab.sequences.undistort import Resampler
 
-from .estimator import check_inputs, run_estimator, settings_from
+from .estimator import VioSettings, check_inputs, run_estimator, settings_from
 from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_tracks, track_metrics, truth_at, write_states, write_tum
 
@@ -36,17 +36,8 @@ log = logging.getLogger(__name__)
 
 def vio(cfg: DictConfig) -> dict:
     """Check every setting and input, run every estimator, write the results; returns ``metrics.json``'s content."""
-    names = measurement_names(cfg.measurement, cfg.baselines)
-    settings = settings_from(cfg)
-    try:
-        method_settings = MethodSettings.from_config(cfg, None, Path("."))
-    except MethodError as error:
-        raise VioError(str(error)) from None
+    names, settings, method_settings, run_dir = checked_settings(cfg)
     attitude_source = build_attitude(str(cfg.attitude), OmegaConf.to_container(cfg.attitude_settings))
-    run_dir = resolve_run(cfg.run)
-    if "network" in names and run_dir is None:
-        raise VioError("measurement=network needs run=RUN_DIR (a trained network); pass run=, or measurement=sift / "
-                       "none with baselines=[] to run without one")
     frames = (int(cfg.frames.start), None if cfg.frames.stop is None else int(cfg.frames.stop))
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
     check_inputs(sequence, "the VIO")
@@ -54,27 +45,55 @@ def vio(cfg: DictConfig) -> dict:
     method_settings = dataclasses.replace(method_settings, run=run_dir, workdir=out / "work")
     visions = {name: build_vision(name, method_settings) for name in sorted(names, key=lambda n: n != "network")}
     target = camera_of({n: m for n, m in visions.items() if m is not None}, Intrinsics())
-    use_sigma = settings.predicted_sigma
-    measures = {n: None if m is None else measure_with(m, target.matrix().numpy(), use_sigma)
-                for n, m in visions.items()}
-    provenance = vision_provenance(visions, use_sigma)
-    resample = Resampler(sequence.camera, target)
 
-    estimate = attitude_source.estimate(sequence)
-    world_R_imu = estimate.at(sequence.imu.t)
-    tracks = {}
-    for name in names:
-        bar = tqdm(total=len(sequence.frames), desc=name, unit="frame", disable=not cfg.get("progress", True))
-        tracks[name] = run_estimator(name, sequence, world_R_imu, measures[name], settings, resample, frames,
-                                     progress=lambda done, total: bar.update(1),
-                                     with_truth=needs_truth(visions[name]))
-        bar.close()
-
+    world_R_imu = attitude_source.estimate(sequence).at(sequence.imu.t)
+    tracks = run_tracks(names, visions, sequence, world_R_imu, settings, Resampler(sequence.camera, target), frames,
+                        target, progress=cfg.get("progress", True))
     metrics = {"sequence": str(sequence.source), "name": sequence.name, "format": sequence.format,
                "attitude": str(cfg.attitude), "settings": OmegaConf.to_container(cfg.vio, resolve=True),
-               "frame_interval_ms": float(np.median(np.diff(sequence.frames.t)) * 1e3), "provenance": provenance}
+               "frame_interval_ms": float(np.median(np.diff(sequence.frames.t)) * 1e3),
+               "provenance": vision_provenance(visions, settings.predicted_sigma)}
     for name, track in tracks.items():
         metrics[name] = track_metrics(track, sequence)
+    write_outputs(out, tracks, sequence, metrics, bool(cfg.plots))
+    print_summary(out, metrics, list(tracks))
+    return metrics
+
+
+def checked_settings(cfg: DictConfig) -> tuple[list[str], VioSettings, MethodSettings, Path | None]:
+    """The estimators' names, the filter's and the methods' settings and the run folder, each checked (an
+    invalid one fails here, before the flight is read)."""
+    names = measurement_names(cfg.measurement, cfg.baselines)
+    settings = settings_from(cfg)
+    try:
+        method_settings = MethodSettings.from_config(cfg, None, Path("."))
+    except MethodError as error:
+        raise VioError(str(error)) from None
+    run_dir = resolve_run(cfg.run)
+    if "network" in names and run_dir is None:
+        raise VioError("measurement=network needs run=RUN_DIR (a trained network); pass run=, or measurement=sift / "
+                       "none with baselines=[] to run without one")
+    return names, settings, method_settings, run_dir
+
+
+def run_tracks(names: list[str], visions: dict, sequence, world_R_imu: np.ndarray, settings: VioSettings,
+               resample: Resampler, frames: tuple[int, int | None], target: Intrinsics, progress: bool) -> dict:
+    """One filter run per estimator along the same frames and attitude: ``{name: Track}``."""
+    K = target.matrix().numpy()
+    tracks = {}
+    for name in names:
+        vision = visions[name]
+        measure = None if vision is None else measure_with(vision, K, settings.predicted_sigma)
+        bar = tqdm(total=len(sequence.frames), desc=name, unit="frame", disable=not progress)
+        tracks[name] = run_estimator(name, sequence, world_R_imu, measure, settings, resample, frames,
+                                     progress=lambda done, total: bar.update(1), with_truth=needs_truth(vision))
+        bar.close()
+    return tracks
+
+
+def write_outputs(out: Path, tracks: dict, sequence, metrics: dict, plots: bool) -> None:
+    """Each track in TUM format and as states, the ground truth at the first track's times, ``metrics.json`` and
+    (``plots``) the figures."""
     out.mkdir(parents=True, exist_ok=True)
     for name, track in tracks.items():
         write_tum(out / f"{name}.tum", track.t, track.position, track.world_R_body)
@@ -84,10 +103,14 @@ def vio(cfg: DictConfig) -> dict:
         truth = truth_at(sequence, first.t)
         write_tum(out / "ground_truth.tum", first.t, truth["position"], truth["world_R_imu"])
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    if cfg.plots:
+    if plots:
         plot_tracks(out, tracks, sequence)
+
+
+def print_summary(out: Path, metrics: dict, names: list[str]) -> None:
+    """``VIO_DIR`` and one line per estimator: time per frame and, with a ground truth, its errors."""
     print(f"VIO_DIR {out}")
-    for name in tracks:
+    for name in names:
         m = metrics[name]
         line = f"  {name:8s} time/frame {m['time_per_frame_ms']['mean']:.2f} ms"
         if "rmse_v_over_d" in m:
@@ -96,7 +119,6 @@ def vio(cfg: DictConfig) -> dict:
             line += (f"  RMSE v/d {v} 1/s  velocity {u} m/s  height {m['rmse_height_m']:.4f} m  "
                      f"drift {m['drift_percent']:.2f} %  APE {m['ape_rmse_m']:.3f} m")
         print(line)
-    return metrics
 
 
 def vision_provenance(visions: dict, use_sigma: bool) -> dict:
@@ -110,8 +132,6 @@ def vision_provenance(visions: dict, use_sigma: bool) -> dict:
                                               else "vio.noise.translation")
             out[name] = entry
     return out
-
-
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="vio")
