@@ -183,11 +183,24 @@ def train(cfg: DictConfig) -> dict:
     written once the config has been checked, before any data is generated, with ``RUN_DIR/machine.json`` (the CPU,
     its vector instructions, the GPUs and torch of every start: ``posenet_lab/machine.py``).
     """
-    space_to_depth = boolean_setting(cfg, "space_to_depth", True)
-    compiled = compile_settings(cfg)
-    channels_last = boolean_setting(cfg, "channels_last", False)
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
+    net, module, datamodule, trainer = build(cfg, run_dir)
+    record_start(cfg, trainer, run_dir)
+    best, metrics = fit_and_test(cfg, net, module, datamodule, trainer)
+    if not trainer.is_global_zero:
+        return metrics
+    result = write_result(cfg, net, module, trainer, run_dir, best, metrics)
+    print_summary(result)
+    return result
+
+
+def build(cfg: DictConfig, run_dir: Path) -> tuple[torch.nn.Module, PoseNetModule, L.LightningDataModule, L.Trainer]:
+    """The network (seeded, initialised, checked against the data's image size and any checkpoint to resume), its
+    LightningModule, the data module and the trainer: every setting is checked here, before any data is made."""
+    boolean_setting(cfg, "space_to_depth", True)  # an invalid value fails here; fit_and_test applies it
+    compiled = compile_settings(cfg)
+    channels_last = boolean_setting(cfg, "channels_last", False)
     if cfg.get("keep_freed_memory", False) and not keep_freed_memory():
         log.info("keep_freed_memory: not glibc's malloc here; allocation left as it is")
     L.seed_everything(int(cfg.seed), workers=True)
@@ -206,6 +219,12 @@ def train(cfg: DictConfig) -> dict:
     callbacks = _instantiate_group(cfg.get("callbacks"))
     loggers = _instantiate_group(cfg.get("logger"))
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    return net, module, datamodule, trainer
+
+
+def record_start(cfg: DictConfig, trainer: L.Trainer, run_dir: Path) -> None:
+    """``config.yaml`` and ``machine.json`` into the run folder (first process only), the settings to every
+    logger."""
     hparams = OmegaConf.to_container(cfg, resolve=True)
     hparams.pop("hydra", None)
     if trainer.is_global_zero:
@@ -216,12 +235,16 @@ def train(cfg: DictConfig) -> dict:
     for logger in trainer.loggers:
         logger.log_hyperparams(hparams)
 
+
+def fit_and_test(cfg: DictConfig, net, module: PoseNetModule, datamodule, trainer: L.Trainer) -> tuple[str, dict]:
+    """Generate the fit stage's splits if needed, fit, and test the best checkpoint (``test=true``); returns the
+    best checkpoint's path (``""`` when none was written) and the last logged metrics."""
     if trainer.is_global_zero:
         datamodule.prepare_data("fit")  # the test split is generated (if it is) when trainer.test begins
     datamodule.setup("fit")
     check_image_size(datamodule.datasets["train"].image_hw, net, f"data.root={cfg.data.root}")
 
-    with space_to_depth_training(space_to_depth):
+    with space_to_depth_training(boolean_setting(cfg, "space_to_depth", True)):
         trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.ckpt_path, weights_only=True)
     checkpoints = [c for c in trainer.checkpoint_callbacks if isinstance(c, ModelCheckpoint)]
     checkpoint = next((c for c in checkpoints if c.monitor), checkpoints[0] if checkpoints else None)  # the best
@@ -230,9 +253,15 @@ def train(cfg: DictConfig) -> dict:
     if cfg.get("test") and not trainer.fast_dev_run and best:
         tested = trainer.test(module, datamodule=datamodule, ckpt_path=best, weights_only=True, verbose=False)
         metrics.update({k: float(v) for k, v in (tested[0] if tested else {}).items()})
-    if not trainer.is_global_zero:
-        return metrics
+    return best, metrics
 
+
+def write_result(cfg: DictConfig, net, module: PoseNetModule, trainer: L.Trainer, run_dir: Path, best: str,
+                 metrics: dict) -> dict:
+    """The metrics with the run's settings to the loggers (HParams), the best network's export (``export=true``)
+    and ``RUN_DIR/metrics.json``; returns its content."""
+    hparams = OmegaConf.to_container(cfg, resolve=True)
+    hparams.pop("hydra", None)
     log_hparams_with_metrics(trainer.loggers, run_hparams(hparams), metrics)
     result = {"run_dir": str(run_dir), "model": cfg.model.get("name"), "loss": module.loss.name,
               "best_checkpoint": best or None, "epochs": trainer.current_epoch, "global_step": trainer.global_step,
@@ -243,10 +272,14 @@ def train(cfg: DictConfig) -> dict:
         result["export"] = export_network(net, run_dir / "export", Path(best))["max_abs_difference_to_eager"]
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
-    shown = {k: round(v, 5) for k, v in metrics.items() if k.endswith(("/epe", "zero_epe", "/photometric"))}
-    print(f"RUN_DIR {run_dir}\n  model {result['model']}, loss {result['loss']}, epochs {result['epochs']}, "
-          f"steps {result['global_step']}\n  {shown}\n  best checkpoint {best or '-'}")
     return result
+
+
+def print_summary(result: dict) -> None:
+    """``RUN_DIR``, the network and loss, and the headline metrics."""
+    shown = {k: round(v, 5) for k, v in result["metrics"].items() if k.endswith(("/epe", "zero_epe", "/photometric"))}
+    print(f"RUN_DIR {result['run_dir']}\n  model {result['model']}, loss {result['loss']}, epochs {result['epochs']}, "
+          f"steps {result['global_step']}\n  {shown}\n  best checkpoint {result['best_checkpoint'] or '-'}")
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
