@@ -109,6 +109,45 @@ def predict(net, dataset, limit: int | None, batch_size: int) -> tuple[np.ndarra
 
 def calibrate(cfg: DictConfig) -> dict:
     """Fit the map, write the calibrated checkpoint, its export and ``calibration/``; returns ``metrics.json``."""
+    run_dir, source, out_ckpt, out_dir, net, dataset = checked_inputs(cfg)
+    head = net.scale_head
+    head.set_calibration(None, None)  # fit from the raw log-scale
+    t, log_scale, t_true = predict(net, dataset, cfg.data.limit, int(cfg.batch_size))
+    if len(t) < BINS * MIN_PAIRS_PER_BIN:
+        raise CalibrationError(f"data.root={str(dataset.root)!r}: {len(t)} pair(s) are too few to calibrate sigma in "
+                               f"{BINS} bins (at least {BINS * MIN_PAIRS_PER_BIN}; data.limit={cfg.data.limit})")
+    error = t - t_true
+    knots, values = fit_map(log_scale, np.abs(error), head.coverage_1std, head.std_per_scale)
+    before = coverage_summary(error, np.exp(log_scale) * head.std_per_scale, head.distribution)
+    head.set_calibration(torch.as_tensor(knots), torch.as_tensor(values))
+    with torch.no_grad():
+        sigma_after = head.sigma(torch.as_tensor(log_scale, dtype=torch.float32)).double().numpy()
+    after = coverage_summary(error, sigma_after, head.distribution)
+
+    root = Path(dataset.root)
+    provenance = {"run": str(run_dir), "source_checkpoint": str(source), "data": str(root), "pairs": len(t),
+                  "distribution": head.distribution, "coverage_of_one_sigma": head.coverage_1std, "bins": BINS,
+                  "method": "per-axis isotonic quantile recalibration of the log-scale (posenet_lab.calibrate)"}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_checkpoint(source, head, provenance, out_ckpt)
+    results = dict(provenance, checkpoint=str(out_ckpt),
+                   map={"sigma_in": (np.exp(knots) * head.std_per_scale).tolist(),
+                        "sigma_out": (np.exp(values) * head.std_per_scale).tolist()},
+                   before=before, after=after, note="coverage on the fitting pairs (in-sample); judge the "
+                   "calibration on other pairs with python -m posenet_lab.evaluate ckpt=calibrated")
+    for name, summary in (("before", before), ("after", after)):
+        summary["plot"] = str(plot_calibration(out_dir / f"{name}.png", summary,
+                                               f"{root.name}: sigma {name} recalibration"))
+    if cfg.export:
+        results["export"] = export_network(net, out_dir / "export", out_ckpt)
+    (out_dir / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+    print_summary(out_ckpt, before, after, len(t), root)
+    return results
+
+
+def checked_inputs(cfg: DictConfig) -> tuple[Path, Path, Path, Path, torch.nn.Module, PairDataset]:
+    """The run, its source checkpoint, where the calibrated checkpoint and ``calibration/`` go, the network (with
+    an uncertainty head) and the fitting pairs, each checked before any prediction."""
     run_dir = resolve_run(cfg.run)
     run_cfg = run_config(run_dir)
     source = find_checkpoint(run_dir, str(cfg.ckpt))
@@ -121,58 +160,36 @@ def calibrate(cfg: DictConfig) -> dict:
         raise CalibrationError(f"{str(out_ckpt)!r} or {str(out_dir)!r} exists already: pass overwrite=true to "
                                "replace them")
     net, _ = load_network(run_dir, str(source))
-    head = getattr(net, "scale_head", None)
-    if head is None:
+    if getattr(net, "scale_head", None) is None:
         raise CalibrationError(f"run={str(run_dir)!r}: model {run_cfg.model.get('name')!r} has no uncertainty head "
                                "(model.uncertainty=none): there is no sigma to calibrate")
-    head.set_calibration(None, None)  # fit from the raw log-scale
     root = Path(cfg.data.root) if cfg.data.root else Path(run_cfg.data.root) / "val"
     target = cfg.data.target or run_cfg.data.get("target", "mid")
     dataset = PairDataset(root, cfg.data.format, target, bool(cfg.data.skip_incomplete))
     if tuple(dataset.image_hw) != tuple(net.image_hw):
         raise CalibrationError(f"data.root={str(root)!r} has images of {dataset.image_hw[0]}x{dataset.image_hw[1]} "
                                f"but the run's model takes {net.image_hw[0]}x{net.image_hw[1]}")
-    t, log_scale, t_true = predict(net, dataset, cfg.data.limit, int(cfg.batch_size))
-    if len(t) < BINS * MIN_PAIRS_PER_BIN:
-        raise CalibrationError(f"data.root={str(root)!r}: {len(t)} pair(s) are too few to calibrate sigma in {BINS} "
-                               f"bins (at least {BINS * MIN_PAIRS_PER_BIN}; data.limit={cfg.data.limit})")
-    error = t - t_true
-    knots, values = fit_map(log_scale, np.abs(error), head.coverage_1std, head.std_per_scale)
-    before = coverage_summary(error, np.exp(log_scale) * head.std_per_scale, head.distribution)
-    head.set_calibration(torch.as_tensor(knots), torch.as_tensor(values))
-    with torch.no_grad():
-        sigma_after = head.sigma(torch.as_tensor(log_scale, dtype=torch.float32)).double().numpy()
-    after = coverage_summary(error, sigma_after, head.distribution)
+    return run_dir, source, out_ckpt, out_dir, net, dataset
 
+
+def write_checkpoint(source: Path, head, provenance: dict, out_ckpt: Path) -> None:
+    """The source checkpoint with the head's map and the provenance, written whole or not at all."""
     checkpoint = load_checkpoint(source)
     state = checkpoint["state_dict"]
     state["net.scale_head.calibration_knots"] = head.calibration_knots.clone()
     state["net.scale_head.calibration_values"] = head.calibration_values.clone()
-    provenance = {"run": str(run_dir), "source_checkpoint": str(source), "data": str(root), "pairs": len(t),
-                  "distribution": head.distribution, "coverage_of_one_sigma": head.coverage_1std, "bins": BINS,
-                  "method": "per-axis isotonic quantile recalibration of the log-scale (posenet_lab.calibrate)"}
     checkpoint["sigma_calibration"] = provenance
-    out_dir.mkdir(parents=True, exist_ok=True)
     partial = out_ckpt.with_name(f".{out_ckpt.name}.partial")
     torch.save(checkpoint, partial)
     os.replace(partial, out_ckpt)  # a reader never sees half a checkpoint
 
-    results = dict(provenance, checkpoint=str(out_ckpt),
-                   map={"sigma_in": (np.exp(knots) * head.std_per_scale).tolist(),
-                        "sigma_out": (np.exp(values) * head.std_per_scale).tolist()},
-                   before=before, after=after, note="coverage on the fitting pairs (in-sample); judge the "
-                   "calibration on other pairs with python -m posenet_lab.evaluate ckpt=calibrated")
-    for name, summary in (("before", before), ("after", after)):
-        summary["plot"] = str(plot_calibration(out_dir / f"{name}.png", summary,
-                                               f"{root.name}: sigma {name} recalibration"))
-    if cfg.export:
-        results["export"] = export_network(net, out_dir / "export", out_ckpt)
-    (out_dir / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+
+def print_summary(out_ckpt: Path, before: dict, after: dict, pairs: int, root: Path) -> None:
+    """``CALIBRATED`` and the coverage before and after."""
     print(f"CALIBRATED {out_ckpt}")
     for name, summary in (("before", before), ("after", after)):
         print(f"  {name:6s} coverage 1 sigma {np.round(summary['coverage_1sigma'], 3).tolist()}, 2 sigma "
-              f"{np.round(summary['coverage_2sigma'], 3).tolist()} on {len(t)} pairs of {root}")
-    return results
+              f"{np.round(summary['coverage_2sigma'], 3).tolist()} on {pairs} pairs of {root}")
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="calibrate")
