@@ -38,12 +38,11 @@ from posenet_lab.methods import MethodError, MethodSettings
 from posenet_lab.runs import resolve_run
 from posenet_lab.geometry.frames import NED_R_ZUP, homo8_from_rotations, quaternion_to_rotation, rotation_to_quaternion
 
-from .estimator import VioSettings
+from .estimator import VioSettings, settings_from
 from .filter import DragVIO
 from .measurements import VioError, build_vision, measure_with, measurement_names, needs_truth
 from .metrics import plot_top_view, write_tum
 from .model import GRAVITY, DragModel, PairGeometry
-from .estimator import settings_from
 
 STATES = ("vio", "truth")
 
@@ -54,6 +53,35 @@ class Diverged(VioError):
 
 def closed_loop(cfg: DictConfig) -> dict:
     """Fly ``cfg.flight`` with ``cfg.state`` in the loop (and, with ``compare_truth``, again with the true state)."""
+    settings, controller_cfg = checked_settings(cfg)
+    run_dir = resolve_run(cfg.run)
+    fly_cfg = OmegaConf.merge(cfg, {"out": str(cfg.out or "unused"), "format": "euroc", "camera": "down"})
+    sim = simulate(fly_cfg, check_out=False)  # validates the flight, vehicle, sensors and camera settings
+    plan = sim.plan
+    out = Path(cfg.out) if cfg.out else (run_dir or Path("outputs")) / "vio" / "closed_loop" / str(cfg.flight.name)
+    name, method = build_measurement(cfg, run_dir, out, plan.camera)
+    K = np.asarray(plan.camera.matrix(), dtype=np.float64)
+    measure = None if method is None else measure_with(method, K, settings.predicted_sigma)
+    textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
+    floor, renderer = make_renderer(plan, all_render_poses(plan), textures)
+
+    runs = {str(cfg.state): fly_once(cfg, plan, renderer, measure, settings, use_truth=cfg.state == "truth")}
+    if cfg.compare_truth and cfg.state != "truth":
+        runs["truth"] = fly_once(cfg, plan, None, None, settings, use_truth=True)
+    metrics = {"flight": str(cfg.flight.name), "duration_s": float(cfg.duration_s), "measurement": str(cfg.measurement),
+               "vehicle_drag_per_s": float(cfg.vehicle.drag_per_s), "vio": OmegaConf.to_container(cfg.vio),
+               "controller": controller_cfg,
+               "provenance": {name: method.provenance} if method is not None and method.provenance else {}}
+    write_outputs(out, runs, metrics, str(cfg.state), str(cfg.flight.name))
+    print_summary(out, runs)
+    diverged = [f"{name}: {r['metrics']['diverged']}" for name, r in runs.items() if r["metrics"].get("diverged")]
+    if diverged:
+        raise Diverged(f"the closed loop diverged ({'; '.join(diverged)}); what it flew is in {out}")
+    return metrics
+
+
+def checked_settings(cfg: DictConfig) -> tuple[VioSettings, dict]:
+    """The filter's settings and the controller's, each checked before anything is simulated."""
     if str(cfg.state) not in STATES:
         raise VioError(f"state={cfg.state!r} is unknown; expected one of {list(STATES)}")
     settings = settings_from(cfg)
@@ -66,11 +94,13 @@ def closed_loop(cfg: DictConfig) -> dict:
             raise VioError(f"controller.{key}={value!r} must be a number >= 0")
     if not controller_cfg.get("attitude_time_constant_s", 1.0) > 0:
         raise VioError("controller.attitude_time_constant_s must be positive")
-    run_dir = resolve_run(cfg.run)
-    fly_cfg = OmegaConf.merge(cfg, {"out": str(cfg.out or "unused"), "format": "euroc", "camera": "down"})
-    sim = simulate(fly_cfg, check_out=False)  # validates the flight, vehicle, sensors and camera settings
-    plan = sim.plan
-    out = Path(cfg.out) if cfg.out else (run_dir or Path("outputs")) / "vio" / "closed_loop" / str(cfg.flight.name)
+    return settings, controller_cfg
+
+
+def build_measurement(cfg: DictConfig, run_dir: Path | None, out: Path, camera):
+    """The vision measurement's name and method (``None`` for ``measurement=none``), refused where it cannot fly
+    here: the oracle (no ground-truth pairs in a closed loop) or a network of another camera than the simulated
+    one."""
     try:
         names = measurement_names(cfg.measurement, [])
         method_settings = MethodSettings.from_config(cfg, run_dir, out / "work")
@@ -80,40 +110,38 @@ def closed_loop(cfg: DictConfig) -> dict:
     if needs_truth(method):
         raise VioError("measurement=oracle needs ground-truth pairs, which the closed loop does not give; use network, "
                        "a feature method or none")
-    camera = getattr(method, "camera", None)
-    K = np.asarray(plan.camera.matrix(), dtype=np.float64)
-    if camera is not None and ((camera.height, camera.width) != (plan.camera.height, plan.camera.width)
-                               or not np.allclose(camera.matrix().numpy(), K)):
-        raise VioError(f"the network takes {camera.width}x{camera.height} images with K={camera.matrix().tolist()}"
-                       f", the simulated camera is {plan.camera.width}x{plan.camera.height} (euroc.*): set euroc.* to "
+    takes = getattr(method, "camera", None)
+    K = np.asarray(camera.matrix(), dtype=np.float64)
+    if takes is not None and ((takes.height, takes.width) != (camera.height, camera.width)
+                              or not np.allclose(takes.matrix().numpy(), K)):
+        raise VioError(f"the network takes {takes.width}x{takes.height} images with K={takes.matrix().tolist()}"
+                       f", the simulated camera is {camera.width}x{camera.height} (euroc.*): set euroc.* to "
                        "the network's camera")
-    measure = None if method is None else measure_with(method, K, settings.predicted_sigma)
-    textures = build_texture_source(fly_cfg.textures, int(cfg.seed))
-    floor, renderer = make_renderer(plan, all_render_poses(plan), textures)
+    return names[0], method
 
-    runs = {str(cfg.state): fly_once(cfg, plan, renderer, measure, settings, use_truth=cfg.state == "truth")}
-    if cfg.compare_truth and cfg.state != "truth":
-        runs["truth"] = fly_once(cfg, plan, None, None, settings, use_truth=True)
+
+def write_outputs(out: Path, runs: dict, metrics: dict, state: str, flight: str) -> None:
+    """Each run's true path (and estimate) in TUM format, ``metrics.json`` and the two figures."""
     out.mkdir(parents=True, exist_ok=True)
-    metrics = {"flight": str(cfg.flight.name), "duration_s": float(cfg.duration_s), "measurement": str(cfg.measurement),
-               "vehicle_drag_per_s": float(cfg.vehicle.drag_per_s), "vio": OmegaConf.to_container(cfg.vio),
-               "controller": controller_cfg,
-               "provenance": {names[0]: method.provenance} if method is not None and method.provenance else {}}
     for name, result in runs.items():
         metrics[f"{name}_in_the_loop"] = result["metrics"]
         write_tum(out / f"{name}_in_the_loop_true.tum", result["t"], result["p"], result["R"])
         if name != "truth":
             write_tum(out / f"{name}_in_the_loop_estimate.tum", result["t"], result["p_est"], result["R_est"])
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    main_run = runs[str(cfg.state)]
-    tracks = {f"true path, {cfg.state} in the loop": main_run["p"]}
-    if cfg.state != "truth":
+    main_run = runs[state]
+    tracks = {f"true path, {state} in the loop": main_run["p"]}
+    if state != "truth":
         tracks["VIO estimate"] = main_run["p_est"]
         if "truth" in runs:
             tracks["true path, truth in the loop"] = runs["truth"]["p"]
-    plot_top_view(out / "trajectory.png", tracks, main_run["p_ref"], f"closed loop, {cfg.flight.name}: reference "
+    plot_top_view(out / "trajectory.png", tracks, main_run["p_ref"], f"closed loop, {flight}: reference "
                   "and flown", truth_label="reference")
     plot_tracking(out / "tracking.png", runs)
+
+
+def print_summary(out: Path, runs: dict) -> None:
+    """``CLOSED_LOOP_DIR`` and one line per run: tracking error, estimate error, time per frame, divergence."""
     print(f"CLOSED_LOOP_DIR {out}")
     for name, result in runs.items():
         m = result["metrics"]
@@ -124,10 +152,6 @@ def closed_loop(cfg: DictConfig) -> dict:
         if m.get("time_per_frame_ms") is not None:
             line += f", time/frame {m['time_per_frame_ms']:.1f} ms (median {m['time_per_frame_ms_median']:.1f})"
         print(line + (f"; DIVERGED: {m['diverged']}" if m.get("diverged") else ""))
-    diverged = [f"{name}: {r['metrics']['diverged']}" for name, r in runs.items() if r["metrics"].get("diverged")]
-    if diverged:
-        raise Diverged(f"the closed loop diverged ({'; '.join(diverged)}); what it flew is in {out}")
-    return metrics
 
 
 def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, use_truth: bool) -> dict:
