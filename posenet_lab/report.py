@@ -51,6 +51,11 @@ def collect(path: Path) -> dict:
         "loss": loss_name(cfg.loss),
         "weights": cfg.loss.get("weights"),
         "target": cfg.data.get("target"),
+        "seed": cfg.get("seed"),
+        "train_pairs": (cfg.data.get("num_pairs") or {}).get("train"),
+        "epochs": run.metrics().get("epochs"),
+        "steps": run.metrics().get("global_step"),
+        "minutes": run.metrics().get("wall_s") and run.metrics()["wall_s"] / 60,
         "blocks": len(net.blocks),
         "layers": layers_text(cfg.model),
         "params": count_parameters(net),
@@ -60,6 +65,16 @@ def collect(path: Path) -> dict:
         "flights": run.flights(),
         "plots": [str(p) for p in sorted((path / "eval").glob("*/*.png"))],
     }
+
+
+def is_self_supervised(loss: str) -> bool:
+    """Whether a loss trains without labels: the photometric family (``photometric``, ``photometric_paper``,
+    ``photometric_ssim``, ``photometric_endpoint``; ``photometric_nll`` also learns its sigma from the images)."""
+    return loss.startswith("photometric")
+
+
+def _or_dash(value) -> str:
+    return "–" if value is None else f"{value:,}" if isinstance(value, int) else str(value)
 
 
 def _triple(values, scale=1e3) -> str:
@@ -92,12 +107,17 @@ def tables(rows: list[dict]) -> str:
     for i, r in enumerate(rows):
         out.append(f"| {i} | {r['model']} | {r['layers']} | {format_millions(r['params'])} | {r['receptive_fields']} | "
                    f"{_network_stats(r)[1]} |")
-    out += ["", "## Table III shape: supervision", "", "| run | network | learning | labels | inlier rate (%) | "
-            "EPE std (1e-3) | median abs EPE (1e-3) |", "|---|---|---|---|---|---|---|"]
+    out += ["", "## Table III shape: supervision, with each run's budget", "",
+            "| run | network | learning (loss) | labels | seed | training pairs | epochs | steps | minutes | "
+            "inlier rate (%) | EPE std (1e-3) | median abs EPE (1e-3) |", "|---" * 12 + "|"]
     for i, r in enumerate(rows):
         inl, std, med = _network_stats(r)
-        learning = "self-supervised" if r["loss"] == "photometric" else r["loss"]
-        out.append(f"| {i} | {r['model']} | {learning} | {r['target']} | {inl} | {std} | {med} |")
+        selfsup = is_self_supervised(r["loss"])
+        learning = f"{'self-supervised' if selfsup else 'supervised'} ({r['loss']})"
+        budget = [_or_dash(r.get(k)) for k in ("seed", "train_pairs", "epochs", "steps")]
+        minutes = f"{r['minutes']:.1f}" if r.get("minutes") else "–"
+        out.append(f"| {i} | {r['model']} | {learning} | {'none' if selfsup else r['target']} | {' | '.join(budget)} | "
+                   f"{minutes} | {inl} | {std} | {med} |")
     comparisons = [(r, name, e) for r in rows for name, e in r["evaluations"].items()]
     if comparisons:
         out += ["", "## Evaluations: network against baselines", "", "| run | data | method | inlier rate (%) | "

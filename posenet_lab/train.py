@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import logging
+import time
 from pathlib import Path
 
 import hydra
@@ -183,6 +184,7 @@ def train(cfg: DictConfig) -> dict:
     written once the config has been checked, before any data is generated, with ``RUN_DIR/machine.json`` (the CPU,
     its vector instructions, the GPUs and torch of every start: ``posenet_lab/machine.py``).
     """
+    started = time.monotonic()
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
     net, module, datamodule, trainer = build(cfg, run_dir)
@@ -190,7 +192,7 @@ def train(cfg: DictConfig) -> dict:
     best, metrics = fit_and_test(cfg, net, module, datamodule, trainer)
     if not trainer.is_global_zero:
         return metrics
-    result = write_result(cfg, net, module, trainer, run_dir, best, metrics)
+    result = write_result(cfg, net, module, trainer, run_dir, best, metrics, started)
     print_summary(result)
     return result
 
@@ -257,9 +259,10 @@ def fit_and_test(cfg: DictConfig, net, module: PoseNetModule, datamodule, traine
 
 
 def write_result(cfg: DictConfig, net, module: PoseNetModule, trainer: L.Trainer, run_dir: Path, best: str,
-                 metrics: dict) -> dict:
+                 metrics: dict, started: float) -> dict:
     """The metrics with the run's settings to the loggers (HParams), the best network's export (``export=true``)
-    and ``RUN_DIR/metrics.json``; returns its content."""
+    and ``RUN_DIR/metrics.json`` (with ``wall_s``, the seconds from ``started``, data generation included);
+    returns its content."""
     hparams = OmegaConf.to_container(cfg, resolve=True)
     hparams.pop("hydra", None)
     log_hparams_with_metrics(trainer.loggers, run_hparams(hparams), metrics)
@@ -270,6 +273,7 @@ def write_result(cfg: DictConfig, net, module: PoseNetModule, trainer: L.Trainer
         net.load_state_dict(network_state(load_checkpoint(best)))
         net = net.to(memory_format=torch.contiguous_format)  # exported as any network (channels_last is for training)
         result["export"] = export_network(net, run_dir / "export", Path(best))["max_abs_difference_to_eager"]
+    result["wall_s"] = round(time.monotonic() - started, 1)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
     return result

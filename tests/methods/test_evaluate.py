@@ -224,6 +224,8 @@ def test_report_collects_runs(trained_run, sharp_and_blurry, tmp_path):
     saved = json.loads((trained_run / "eval" / "sharp_report" / "metrics.json").read_text())
     share = f"{100 * saved['network']['error_budget']['worst_share']:.0f}"
     assert "worst 1 % of pairs' share" in markdown
+    table3 = next(line for line in markdown.splitlines() if line.startswith("| 0 | table1_row8 | supervised ("))
+    assert "| supervised (supervised) | mid |" in table3 and " | 1 | 2 | " in table3  # 1 epoch of 2 steps
     assert any(line.startswith("| 0 | sharp_report | network |") and f"| {share} |" in line
                for line in markdown.splitlines())
     page = (tmp_path / "report.html").read_text()
