@@ -28,6 +28,7 @@ init_from: null            # start from another run's weights (RUN_DIR or a .ckp
 train_only: null           # train only the parameters under these names, e.g. [scale_head]: fit an uncertainty head
                            # on a trained network (python -m posenet_lab.train ... init_from=RUN_DIR train_only=[scale_head])
 test: true                 # evaluate the best checkpoint on the test split after fitting
+optimized_metric: val/epe_best  # what a sweeper (Optuna) minimises: the best checkpoint's val EPE (or any logged metric)
 export: true               # export the best checkpoint to RUN_DIR/export (ONNX, torch.export, TorchScript)
 keep_freed_memory: true    # glibc keeps freed memory for the next step: no page faults (posenet_lab/allocator.py)
 space_to_depth: true       # strided first layers train as stride-1 convolutions of pixel_unshuffle'd input: faster on

@@ -252,6 +252,9 @@ def fit_and_test(cfg: DictConfig, net, module: PoseNetModule, datamodule, traine
     checkpoint = next((c for c in checkpoints if c.monitor), checkpoints[0] if checkpoints else None)  # the best
     best = (checkpoint.best_model_path or checkpoint.last_model_path) if checkpoint else ""
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if torch.is_tensor(v) and v.numel() == 1}
+    if checkpoint is not None and checkpoint.monitor and checkpoint.best_model_score is not None:
+        # the checkpointed (best) validation's value beside the last one's: the tested and exported network's
+        metrics[f"{checkpoint.monitor}_best"] = float(checkpoint.best_model_score)
     if cfg.get("test") and not trainer.fast_dev_run and best:
         tested = trainer.test(module, datamodule=datamodule, ckpt_path=best, weights_only=True, verbose=False)
         metrics.update({k: float(v) for k, v in (tested[0] if tested else {}).items()})
@@ -281,7 +284,8 @@ def write_result(cfg: DictConfig, net, module: PoseNetModule, trainer: L.Trainer
 
 def print_summary(result: dict) -> None:
     """``RUN_DIR``, the network and loss, and the headline metrics."""
-    shown = {k: round(v, 5) for k, v in result["metrics"].items() if k.endswith(("/epe", "zero_epe", "/photometric"))}
+    shown = {k: round(v, 5) for k, v in result["metrics"].items()
+             if k.endswith(("/epe", "/epe_best", "zero_epe", "/photometric"))}
     print(f"RUN_DIR {result['run_dir']}\n  model {result['model']}, loss {result['loss']}, epochs {result['epochs']}, "
           f"steps {result['global_step']}\n  {shown}\n  best checkpoint {result['best_checkpoint'] or '-'}")
 
@@ -289,9 +293,29 @@ def print_summary(result: dict) -> None:
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 @reports_errors
 def main(cfg: DictConfig) -> float | None:
+    metric = optimized_metric(cfg)
     result = train(cfg)
-    value = result.get("metrics", result).get("val/epe")
-    return float(value) if value is not None else None  # the objective of hyper-parameter sweeps
+    return objective(result.get("metrics", result), metric)
+
+
+def optimized_metric(cfg: DictConfig) -> str | None:
+    """``optimized_metric``: the logged metric ``main`` returns to a sweeper (``None``: nothing)."""
+    metric = cfg.get("optimized_metric")
+    if metric is not None and (not isinstance(metric, str) or "/" not in metric):
+        raise ConfigError(f"optimized_metric={metric!r} must name a logged metric, e.g. val/epe_best or val/epe")
+    return metric
+
+
+def objective(metrics: dict, metric: str | None) -> float | None:
+    """The value of ``metric`` among a run's final metrics (a sweep's objective). A run that did not log it (e.g.
+    one without validation) returns ``None`` with a warning naming the metrics it did log: a plain run still
+    succeeds, and an optimising sweeper refuses the trial."""
+    if metric is None:
+        return None
+    if metric not in metrics:
+        log.warning("optimized_metric=%s was not logged by this run; it logged %s", metric, sorted(metrics))
+        return None
+    return float(metrics[metric])
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from posenet_lab.configs import compose
 from posenet_lab.models.deploy import example_inputs, onnx_session, run_onnx
@@ -297,3 +298,22 @@ def test_channels_last_setting_trains_the_network_in_channels_last_memory_format
     with pytest.raises(ConfigError, match="channels_last='sometimes' must be true or false"):
         train(cfg)
     assert not (Path(cfg.paths.output_dir) / "config.yaml").exists()
+
+
+def test_the_best_validation_is_reported_beside_the_last_and_is_the_sweep_objective(tmp_path, tiny_data):
+    from posenet_lab.train import objective, optimized_metric
+
+    cfg = make_cfg(tmp_path, tiny_data, "model=table1_row8", "loss=supervised", "trainer.max_epochs=3",
+                   "trainer.limit_train_batches=2", "trainer.limit_val_batches=1", "test=false", "export=false",
+                   "optimizer.lr=0.05")  # a rate that makes validation move between epochs
+    result = train(cfg)
+    metrics = json.loads((Path(result["run_dir"]) / "metrics.json").read_text())["metrics"]
+    best = torch.load(result["best_checkpoint"], weights_only=False)
+    scores = [state["best_model_score"] for name, state in best["callbacks"].items()
+              if "ModelCheckpoint" in name and state.get("best_model_score") is not None]
+    assert metrics["val/epe_best"] == pytest.approx(float(scores[0]))  # the tested and exported network's
+    assert metrics["val/epe_best"] <= metrics["val/epe"]  # the last validation's, kept beside it
+    assert objective(metrics, optimized_metric(cfg)) == metrics["val/epe_best"]
+    assert objective(metrics, "test/epe") is None  # not logged (test=false): no objective, and no error
+    with pytest.raises(ConfigError, match="optimized_metric=3 must name a logged metric"):
+        optimized_metric(OmegaConf.create({"optimized_metric": 3}))
