@@ -28,7 +28,7 @@ def export(cfg: DictConfig) -> Path:
     staging = folder.parent / f".{folder.name}.partial"
     if staging.exists():
         shutil.rmtree(staging)
-    for index in tqdm(range(len(pairs)), unit="pair", disable=not cfg.progress):
+    for index in tqdm(range(len(pairs)), unit="pair", disable=not cfg.progress, desc=f"exporting to {cfg.out}"):
         img1, img2, poses = pairs.pair(index)
         planar.write_pair(staging, pairs.name(index), img1, img2, poses)
     staging.mkdir(parents=True, exist_ok=True)  # an empty data set exports an empty folder

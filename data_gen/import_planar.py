@@ -38,7 +38,8 @@ def import_planar(cfg: DictConfig) -> Path:
         {k: getattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")}, bool(cfg.overwrite),
     )
     nan3 = np.full(3, np.nan)
-    for c in tqdm(store.pending_chunks(group), unit="chunk", disable=not cfg.progress):
+    for c in tqdm(store.pending_chunks(group), unit="chunk", disable=not cfg.progress,
+                  desc=f"importing into {cfg.out}"):
         records = []
         for index in range(c * chunk, min((c + 1) * chunk, len(pairs))):
             img1, img2, poses = pairs.pair(index)

@@ -74,7 +74,8 @@ def _fill(cfg: DictConfig, num_pairs: int, kill_after, textures, config: dict, c
     workers = worker_count(cfg.workers, len(work), todo)
 
     start_time = time.perf_counter()
-    bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1)
+    bar = tqdm(total=num_pairs, initial=num_pairs - todo, unit="pair", disable=not cfg.progress, smoothing=0.1,
+               desc=f"generating {cfg.split} pairs into {cfg.out}")
     if workers == 1:
         # In this process: keep its thread settings for whatever runs after the generation (e.g. training).
         threads = (torch.get_num_threads(), cv2.getNumThreads())

@@ -99,7 +99,7 @@ def fly(cfg: DictConfig) -> dict:
     writer.open_frames()
     start = time.perf_counter()
     try:
-        bar = tqdm(total=len(plan.frame_ns), unit="frame", disable=not cfg.progress)
+        bar = tqdm(total=len(plan.frame_ns), unit="frame", disable=not cfg.progress, desc="rendering frames")
         for k, ns in enumerate(plan.frame_ns):
             writer.write_frame(k, int(ns), render.to_uint8(renderer(poses[k])))
             bar.update(1)

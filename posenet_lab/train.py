@@ -30,6 +30,7 @@ from posenet_lab.runs import (
     check_checkpoint_fits,
     export_network,
     load_checkpoint,
+    loss_name,
     network_state,
     write_config,
 )
@@ -38,6 +39,16 @@ from posenet_lab.training.compiled import CompileSettings
 from posenet_lab.training.loggers import log_hparams_with_metrics, run_hparams
 
 log = logging.getLogger(__name__)
+
+
+class _NoAdverts(logging.Filter):
+    """Drops Lightning's product tips ("💡 Tip: ... litlogger") from a training run's log."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("💡")
+
+
+logging.getLogger("lightning.pytorch.utilities.rank_zero").addFilter(_NoAdverts())
 
 
 def _instantiate_group(group: DictConfig | None) -> list:
@@ -187,6 +198,7 @@ def train(cfg: DictConfig) -> dict:
     started = time.monotonic()
     run_dir = Path(cfg.paths.output_dir)
     check_run_dir_is_free(run_dir, cfg.ckpt_path)
+    print_banner(cfg, run_dir)
     net, module, datamodule, trainer = build(cfg, run_dir)
     record_start(cfg, trainer, run_dir)
     best, metrics = fit_and_test(cfg, net, module, datamodule, trainer)
@@ -195,6 +207,20 @@ def train(cfg: DictConfig) -> dict:
     result = write_result(cfg, net, module, trainer, run_dir, best, metrics, started)
     print_summary(result)
     return result
+
+
+def print_banner(cfg: DictConfig, run_dir: Path) -> None:
+    """The run's first lines (first process only): where it writes, how to watch it, and what it trains on."""
+    from lightning.pytorch.utilities.rank_zero import rank_zero_only
+
+    if getattr(rank_zero_only, "rank", 0) != 0:
+        return
+    pairs = (cfg.data.get("num_pairs") or {}).get("train")
+    data = f"data {cfg.data.get('generate') or cfg.data.get('format', 'native')} at {cfg.data.root}" + (
+        f" ({pairs:,} training pairs)" if isinstance(pairs, int) else "")
+    print(f"posenet_lab.train: RUN_DIR {run_dir}  (watch it: tensorboard --logdir {cfg.paths.log_dir})\n"
+          f"  model {cfg.model.get('name')}, loss {loss_name(cfg.loss)}, {data}, "
+          f"{cfg.trainer.get('max_epochs')} epochs, seed {cfg.seed}", flush=True)
 
 
 def build(cfg: DictConfig, run_dir: Path) -> tuple[torch.nn.Module, PoseNetModule, L.LightningDataModule, L.Trainer]:

@@ -63,6 +63,10 @@ def test_wandb_logs_offline_without_an_api_key(tmp_path, tiny_data):
     assert result.returncode == 0, result.stderr[-3000:]
     assert list((tmp_path / "run" / "wandb").glob("offline-run-*/run-*.wandb"))
     assert list((tmp_path / "run" / "csv").glob("version_*/metrics.csv"))  # the default loggers as well
+    # The first line says where the run writes and how to watch it; Lightning's product tip is not printed.
+    first = result.stdout.lstrip().splitlines()[0]
+    assert first.startswith(f"posenet_lab.train: RUN_DIR {tmp_path / 'run'}") and "tensorboard --logdir" in first
+    assert "litlogger" not in result.stdout + result.stderr
 
 
 COMMON = ["debug=fdr", "data.batch_size=2", "data.num_workers=0", "callbacks=no_progress", "logger=csv",
