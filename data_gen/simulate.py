@@ -13,8 +13,10 @@ See :mod:`data_gen.flights` for the models and ``conf/fly.yaml`` for every setti
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 import time
+from pathlib import Path
 
 import hydra
 import numpy as np
@@ -24,6 +26,8 @@ from tqdm import tqdm
 
 from posenet_lab import __version__
 from posenet_lab.cli import reports_errors
+from posenet_lab.configs import ConfigError
+from posenet_lab.data import store
 
 from . import render
 from .flights.settings import Plan
@@ -77,16 +81,72 @@ def fly(cfg: DictConfig) -> dict:
     sim = simulate(cfg)
     plan = sim.plan
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
-    poses = all_render_poses(plan)
-    floor, renderer = make_renderer(plan, poses, textures)
+    with store.writer_lock(plan.out):  # a second writer of the same out= is refused, naming the first
+        check_replaceable(plan.out)
+        poses = all_render_poses(plan)
+        floor, renderer = make_renderer(plan, poses, textures)
+        partial = plan.out.parent / f".{plan.out.name}.partial"
+        if partial.exists():
+            shutil.rmtree(partial)  # a killed run's, never read as a flight
+        partial.mkdir(parents=True)
+        elapsed, stats = write_flight(cfg, sim, partial, floor, renderer, poses)
+        replace_with(partial, plan.out)
+    summary = {
+        "out": str(plan.out),
+        "format": plan.format,
+        "camera": plan.camera_name,
+        "frames": int(len(plan.frame_ns)),
+        "renders_per_frame": plan.renders,
+        "render_seconds": round(elapsed, 2),
+        "frames_per_s": round(len(plan.frame_ns) / elapsed, 2) if elapsed > 0 else None,
+        **stats,
+    }
+    print(f"data_gen.simulate: {summary['frames']} frames ({plan.format}, camera={plan.camera_name}, "
+          f"{plan.renders} renders each) in {elapsed:.1f} s ({summary['frames_per_s']} frames/s) -> {plan.out}; "
+          f"|v|/h mean {stats['mean_speed_over_height_per_s']} max {stats['max_speed_over_height_per_s']} 1/s")
+    return summary
 
-    if plan.out.exists() and cfg.overwrite:
-        shutil.rmtree(plan.out)
-    plan.out.mkdir(parents=True, exist_ok=True)
+
+def check_replaceable(out: Path) -> None:
+    """``out`` may be written (``overwrite=true`` was checked with the settings): it is absent, empty, or a flight
+    this simulator wrote (its ``provenance.yaml`` says so). Anything else is refused, naming a file in it, so that
+    ``overwrite=true`` never deletes a folder that is not a simulated flight."""
+    if not out.exists() or not any(out.iterdir()):
+        return
+    if not out.is_dir():
+        raise ConfigError(f"out={str(out)!r} is a file, not a folder")
+    marker = out / "provenance.yaml"
+    try:
+        written_here = yaml.safe_load(marker.read_text()).get("generator") == "data_gen.simulate"
+    except (OSError, AttributeError, yaml.YAMLError):
+        written_here = False
+    if not written_here:
+        example = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())[:1] or sorted(out.iterdir())[:1]
+        raise ConfigError(f"out={str(out)!r} holds files that are not a flight written by data_gen.simulate (e.g. "
+                          f"{str(example[0])!r}; no provenance.yaml of it): overwrite=true replaces only such a "
+                          "flight; choose another out=")
+
+
+def replace_with(partial: Path, out: Path) -> None:
+    """Put the finished flight ``partial`` at ``out`` (whose earlier flight, if any, is removed only now)."""
+    old = out.parent / f".{out.name}.old"
+    if old.exists():
+        shutil.rmtree(old)
+    if out.exists():
+        os.replace(out, old)
+    os.replace(partial, out)
+    if old.exists():
+        shutil.rmtree(old)
+
+
+def write_flight(cfg: DictConfig, sim, folder: Path, floor, renderer, poses) -> tuple[float, dict]:
+    """Calibration, IMU, ground truth, range finder and frames into ``folder``, ``provenance.yaml`` last; returns
+    the seconds spent rendering and the flight's statistics."""
+    plan = sim.plan
     if plan.format == "euroc":
-        writer = EurocWriter(plan.out)
+        writer = EurocWriter(folder)
     else:
-        writer = UzhFpvWriter(plan.out, float(cfg.uzh_fpv.timeshift_cam_imu))
+        writer = UzhFpvWriter(folder, float(cfg.uzh_fpv.timeshift_cam_imu))
     writer.write_calibration(plan.camera, plan.cam_T_imu, fps=float(cfg.camera_timing.fps), imu_cfg=cfg.imu,
                              imu_rate=float(cfg.imu.rate_hz), range_cfg=cfg.range_finder)
     s = plan.states
@@ -107,21 +167,8 @@ def fly(cfg: DictConfig) -> dict:
     finally:
         writer.close()
     elapsed = time.perf_counter() - start
-    (plan.out / "provenance.yaml").write_text(yaml.safe_dump(provenance(plan, floor, stats), sort_keys=True))
-    summary = {
-        "out": str(plan.out),
-        "format": plan.format,
-        "camera": plan.camera_name,
-        "frames": int(len(plan.frame_ns)),
-        "renders_per_frame": plan.renders,
-        "render_seconds": round(elapsed, 2),
-        "frames_per_s": round(len(plan.frame_ns) / elapsed, 2) if elapsed > 0 else None,
-        **stats,
-    }
-    print(f"data_gen.simulate: {summary['frames']} frames ({plan.format}, camera={plan.camera_name}, "
-          f"{plan.renders} renders each) in {elapsed:.1f} s ({summary['frames_per_s']} frames/s) -> {plan.out}; "
-          f"|v|/h mean {stats['mean_speed_over_height_per_s']} max {stats['max_speed_over_height_per_s']} 1/s")
-    return summary
+    (folder / "provenance.yaml").write_text(yaml.safe_dump(provenance(plan, floor, stats), sort_keys=True))
+    return elapsed, stats
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="fly")
