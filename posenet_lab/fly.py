@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from posenet_lab.baselines import MATCHERS as FEATURES
 from posenet_lab.cli import reports_errors
 from posenet_lab.flight.attitude import build_attitude
+from posenet_lab.flight.output import check_output_belongs_to
 from posenet_lab.flight.replay import attitude_metrics, flight_metrics, plot_flight, run_flight, write_predictions
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.methods import MethodError, MethodSettings, Prior, build_method, camera_of, method_names
@@ -48,6 +49,10 @@ def fly(cfg: DictConfig) -> dict:
     variant = f"prior_{prior.value}_attitude_{cfg.attitude}" + ("_eq" if cfg.equalize else "")
     out = Path(cfg.out) if cfg.out else (Run(run_dir).path if run_dir else Path("outputs")) / "fly" / \
         sequence.name / variant
+    try:
+        check_output_belongs_to(out, sequence.source, "fly")
+    except ValueError as error:
+        raise FlightError(str(error)) from None
     methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out / "work"), prior,
                             bool(cfg.equalize), sequence)
     target = camera_of(methods, Intrinsics())

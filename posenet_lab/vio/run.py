@@ -21,6 +21,7 @@ from tqdm import tqdm
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import CONF_DIR
 from posenet_lab.flight.attitude import build_attitude
+from posenet_lab.flight.output import check_output_belongs_to
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.methods import MethodError, MethodSettings, camera_of
 from posenet_lab.runs import resolve_run
@@ -42,6 +43,10 @@ def vio(cfg: DictConfig) -> dict:
     sequence = open_sequence(cfg.sequence, cfg.sequence_format, **OmegaConf.to_container(cfg.sequence_settings))
     check_inputs(sequence, "the VIO")
     out = Path(cfg.out) if cfg.out else (run_dir if run_dir else Path("outputs")) / "vio" / sequence.name
+    try:
+        check_output_belongs_to(out, sequence.source, "vio")
+    except ValueError as error:
+        raise VioError(str(error)) from None
     method_settings = dataclasses.replace(method_settings, run=run_dir, workdir=out / "work")
     visions = {name: build_vision(name, method_settings) for name in sorted(names, key=lambda n: n != "network")}
     target = camera_of({n: m for n, m in visions.items() if m is not None}, Intrinsics())
