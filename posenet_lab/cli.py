@@ -12,7 +12,11 @@ from __future__ import annotations
 
 import functools
 import os
+import sys
 from collections.abc import Callable
+from pathlib import Path
+
+from hydra.experimental.callback import Callback
 
 from posenet_lab.errors import RunError
 
@@ -20,8 +24,21 @@ from posenet_lab.errors import RunError
 FORESEEN = (ValueError, RunError, FileNotFoundError, FileExistsError, NotADirectoryError, FloatingPointError)
 
 
+class JobFailed(RuntimeError):
+    """A foreseen error in one job of a ``-m`` sweep: the job fails alone (Hydra records it and runs the others),
+    and :class:`FailedJobs` names it when the sweep ends."""
+
+
+def _in_a_sweep() -> bool:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+
+
 def reports_errors(app: Callable) -> Callable:
-    """Decorate a Hydra task function (below ``@hydra.main``) so that foreseen errors print one line."""
+    """Decorate a Hydra task function (below ``@hydra.main``) so that foreseen errors print one line; in a ``-m``
+    sweep the job fails alone (:class:`JobFailed`) and the sweep goes on with the other jobs."""
 
     @functools.wraps(app)
     def task(*args, **kwargs):
@@ -30,27 +47,27 @@ def reports_errors(app: Callable) -> Callable:
         except FORESEEN as error:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
+            if _in_a_sweep():
+                raise JobFailed(f"error: {error}") from None
             raise SystemExit(f"error: {error}") from None
 
     return task
 
 
-def parse_options(argv: list[str], usage: str, allowed: set[str], required: set[str] = frozenset(),
-                  passthrough: str | None = None) -> tuple[dict[str, str], list[str]]:
-    """``argv`` -> ``(options, passed)``: ``key=value`` pairs and, when ``passthrough`` is a prefix such as
-    ``model.``, the arguments that start with it (kept verbatim, e.g. for Hydra overrides). Unknown keys, bare
-    words and missing required keys exit with ``usage``."""
-    options, passed, bad = {}, [], []
-    for arg in argv:
-        if passthrough and arg.startswith(passthrough):
-            passed.append(arg)
-        elif "=" in arg and arg.split("=", 1)[0] in allowed:
-            key, value = arg.split("=", 1)
-            options[key] = value
-        else:
-            bad.append(arg)
-    missing = sorted(required - set(options))
-    if bad or missing:
-        problems = ([f"unknown arguments {bad}"] if bad else []) + ([f"missing {missing}"] if missing else [])
-        raise SystemExit(f"error: {'; '.join(problems)}; usage: {usage}")
-    return options, passed
+FAILED_FILE = "FAILED"  # written into a failed sweep job's folder: the job's overrides and its error
+
+
+class FailedJobs(Callback):
+    """Hydra callback (``hydra.callbacks``, ``conf/hydra/default.yaml``): a failed job of a sweep writes ``FAILED``
+    into its folder and prints one line naming its number, overrides and error, as it fails (with any launcher,
+    in the job's own process); the other jobs run on, and the sweep exits with Hydra's error for the first one."""
+
+    def on_job_end(self, config, job_return, **kwargs) -> None:
+        from hydra.core.utils import JobStatus
+
+        if job_return.status != JobStatus.FAILED:
+            return
+        line = f"job {config.hydra.job.num} ({' '.join(job_return.overrides or [])}) failed: {job_return._return_value}"
+        # the exception itself is _return_value: reading return_value would raise it
+        (Path(config.hydra.runtime.output_dir) / FAILED_FILE).write_text(line + "\n")
+        print(f"sweep {config.hydra.sweep.dir}: {line}", file=sys.stderr, flush=True)

@@ -48,7 +48,6 @@ class _NoAdverts(logging.Filter):
         return not str(record.msg).startswith("💡")
 
 
-logging.getLogger("lightning.pytorch.utilities.rank_zero").addFilter(_NoAdverts())
 
 
 def _instantiate_group(group: DictConfig | None) -> list:
@@ -210,9 +209,13 @@ def train(cfg: DictConfig) -> dict:
 
 
 def print_banner(cfg: DictConfig, run_dir: Path) -> None:
-    """The run's first lines (first process only): where it writes, how to watch it, and what it trains on."""
+    """The run's first lines (first process only): where it writes, how to watch it, and what it trains on;
+    Lightning's product tips are dropped from the log."""
     from lightning.pytorch.utilities.rank_zero import rank_zero_only
 
+    lightning_info = logging.getLogger("lightning.pytorch.utilities.rank_zero")
+    if not any(isinstance(f, _NoAdverts) for f in lightning_info.filters):  # each job: a sweep resets logging
+        lightning_info.addFilter(_NoAdverts())
     if getattr(rank_zero_only, "rank", 0) != 0:
         return
     pairs = (cfg.data.get("num_pairs") or {}).get("train")

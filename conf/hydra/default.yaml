@@ -8,3 +8,6 @@ job:
   config:
     override_dirname:
       exclude_keys: [experiment, seed, ckpt_path]
+callbacks:
+  failed_jobs:  # a bad job of a -m sweep fails alone; the sweep's end names each failed job and its error
+    _target_: posenet_lab.cli.FailedJobs

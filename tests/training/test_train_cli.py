@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -141,3 +142,21 @@ def test_a_run_killed_mid_epoch_resumes_to_the_same_weights(tmp_path, tiny_data)
     assert final["whole"]["global_step"] == final["killed"]["global_step"] == 8
     for key, value in final["whole"]["state_dict"].items():
         assert torch.equal(value, final["killed"]["state_dict"][key]), key
+
+
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_a_bad_job_fails_alone_and_the_sweep_names_it(tmp_path, tiny_data, launcher):
+    sweep = tmp_path / "sweep"
+    launch = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"] if launcher == "joblib" else []
+    result = run_train(
+        "-m", "data.batch_size=2,0,2", "model=table1_row8", "loss=supervised", f"data.root={tiny_data}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON[:1], *COMMON[2:],
+        f"paths.log_dir={tmp_path}", f"hydra.sweep.dir={sweep}", *launch,
+    )
+    assert result.returncode != 0  # the sweep as a whole did not succeed
+    for good in ("0", "2"):  # the good jobs ran to the end, before and after the bad one
+        assert json.loads((sweep / good / "metrics.json").read_text())["global_step"] == 1, result.stderr[-3000:]
+    assert not (sweep / "1" / "metrics.json").exists()
+    assert "data.batch_size" in (sweep / "1" / "FAILED").read_text()
+    assert re.search(rf"sweep {re.escape(str(sweep))}: job 1 \(data.batch_size=0 [^\n]*\) failed: error: "
+                     "data.batch_size must be at least 1, got 0", result.stderr)
