@@ -71,3 +71,24 @@ class FailedJobs(Callback):
         # the exception itself is _return_value: reading return_value would raise it
         (Path(config.hydra.runtime.output_dir) / FAILED_FILE).write_text(line + "\n")
         print(f"sweep {config.hydra.sweep.dir}: {line}", file=sys.stderr, flush=True)
+
+
+def parse_options(argv: list[str], usage: str, allowed: set[str], required: set[str] = frozenset(),
+                  passthrough: str | None = None) -> tuple[dict[str, str], list[str]]:
+    """``argv`` -> ``(options, passed)``: ``key=value`` pairs and, when ``passthrough`` is a prefix such as
+    ``model.``, the arguments that start with it (kept verbatim, e.g. for Hydra overrides). Unknown keys, bare
+    words and missing required keys exit with ``usage``."""
+    options, passed, bad = {}, [], []
+    for arg in argv:
+        if passthrough and arg.startswith(passthrough):
+            passed.append(arg)
+        elif "=" in arg and arg.split("=", 1)[0] in allowed:
+            key, value = arg.split("=", 1)
+            options[key] = value
+        else:
+            bad.append(arg)
+    missing = sorted(required - set(options))
+    if bad or missing:
+        problems = ([f"unknown arguments {bad}"] if bad else []) + ([f"missing {missing}"] if missing else [])
+        raise SystemExit(f"error: {'; '.join(problems)}; usage: {usage}")
+    return options, passed
