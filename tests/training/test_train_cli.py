@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 
 from posenet_lab.train import train
 
@@ -85,12 +86,21 @@ def run_sweep(tmp_path: Path, data_root: Path, *args: str) -> Path:
     return sweep
 
 
-def test_optuna_search_returns_the_validation_epe(tmp_path, tiny_data):
+def test_optuna_search_returns_the_best_validation_epe(tmp_path, tiny_data):
     pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
-    sweep = run_sweep(tmp_path, tiny_data, "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
-                      "hydra.sweeper.sampler.n_startup_trials=2")
-    summary = (sweep / "optimization_results.yaml").read_text()
-    assert "best_value" in summary and "optimizer.lr" in summary
+    sweep = tmp_path / "sweep"
+    result = run_train(  # one epoch of one step, validated and checkpointed: val/epe_best is the objective
+        "-m", "hparams_search=optuna", "model=table1_row8", "hydra.sweeper.n_trials=2",
+        "hydra.sweeper.sampler.n_startup_trials=2", "trainer.max_epochs=1", "trainer.limit_train_batches=1",
+        "trainer.limit_val_batches=1", "test=false", "export=false", f"data.root={tiny_data}",
+        f"+data.num_pairs={{train: {SIZES['train']}, val: 8, test: 8}}", *COMMON[1:], f"paths.log_dir={tmp_path}",
+        f"hydra.sweep.dir={sweep}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
+    assert "optimizer.lr" in summary["best_params"]
+    best = min(json.loads(p.read_text())["metrics"]["val/epe_best"] for p in sweep.glob("*/metrics.json"))
+    assert summary["best_value"] == pytest.approx(best)  # the best trial by the best checkpoint's val EPE
 
 
 @pytest.mark.slow
