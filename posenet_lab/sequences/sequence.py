@@ -56,8 +56,14 @@ class CameraModel:
         if len(self.coefficients) not in expected:
             raise SequenceError(f"a {self.distortion} camera needs {' or '.join(map(str, expected))} distortion "
                                 f"coefficients, got {len(self.coefficients)}")
+        not_finite = [f"{name}={value}" for name, value in (("fx", self.fx), ("fy", self.fy), ("cx", self.cx),
+                                                             ("cy", self.cy)) if not np.isfinite(value)]
+        not_finite += [f"distortion coefficient {k}={c}" for k, c in enumerate(self.coefficients) if not np.isfinite(c)]
+        if not_finite:
+            raise SequenceError(f"camera calibration {', '.join(not_finite)} is not a finite number")
         if self.width < 2 or self.height < 2 or not (self.fx > 0 and self.fy > 0):
-            raise SequenceError(f"camera {self.width}x{self.height} with fx={self.fx}, fy={self.fy} is not valid")
+            raise SequenceError(f"camera {self.width}x{self.height} with fx={self.fx}, fy={self.fy} is not valid "
+                                "(the image needs at least 2 x 2 pixels and positive focal lengths)")
 
     def matrix(self) -> np.ndarray:
         """``(3, 3)`` camera matrix."""

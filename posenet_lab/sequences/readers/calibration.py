@@ -50,8 +50,8 @@ def camera_model(entry: dict, where: str) -> CameraModel:
                            tuple(float(c) for c in coefficients))
     except KeyError as error:
         raise SequenceError(f"{where}: missing {error.args[0]!r}") from None
-    except (TypeError, ValueError) as error:
-        if isinstance(error, SequenceError):
+    except (TypeError, ValueError) as error:  # a SequenceError of the camera model too: named with its file
+        if isinstance(error, SequenceError) and str(error).startswith(where):
             raise
         raise SequenceError(f"{where}: {error}") from None
 
