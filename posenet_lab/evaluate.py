@@ -23,6 +23,7 @@ from torch.utils.data import DataLoader
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import is_whole
 from posenet_lab.data import PairDataset
+from posenet_lab.data.store import writer_lock
 from posenet_lab.geometry import homo8_attitude, homo8_translation, with_translation, without_prior
 from posenet_lab.metrics.error_budget import describe
 from posenet_lab.metrics.pair_epe import method_metrics
@@ -68,11 +69,12 @@ def evaluate(cfg: DictConfig) -> dict:
     except OSError as error:
         raise EvaluationError(f"cannot write the evaluation into {str(out)!r} ({error.strerror or error})"
                               + ("" if cfg.out else "; the run folder may be read-only: pass out=DIR")) from None
-    methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out), dataset)
-    collected = run_methods(methods, dataset, cfg, prior)
-    results, arrays, summary = score(collected, methods, dataset, cfg, prior, out, name)
-    np.savez_compressed(out / "predictions.npz", **arrays)
-    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+    with writer_lock(out):  # a second evaluation into the same folder at once is refused, naming the first
+        methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out), dataset)
+        collected = run_methods(methods, dataset, cfg, prior)
+        results, arrays, summary = score(collected, methods, dataset, cfg, prior, out, name)
+        np.savez_compressed(out / "predictions.npz", **arrays)
+        (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     log.info("wrote %s", out / "metrics.json")
     # Side effects after the results. With out= given, nothing is written into the run folder (it may be read-only).
     tensorboard = (out / "tensorboard") if cfg.out else (Run(run_dir).tensorboard_dir if run_dir else None)

@@ -129,6 +129,21 @@ def test_an_unwritable_out_is_named_before_any_work(sharp_and_blurry, tmp_path):
         evaluate(eval_cfg(f"data.root={sharp}", "baselines=[orb]", f"out={blocker / 'eval'}"))
 
 
+def test_a_second_evaluation_into_the_same_folder_at_once_is_refused(sharp_and_blurry, tmp_path):
+    import os
+
+    from posenet_lab.data.store import DatasetError
+
+    sharp, _ = sharp_and_blurry
+    (tmp_path / ".eval.lock").write_text(str(os.getppid()))  # a live process is writing tmp_path/eval
+    with pytest.raises(DatasetError, match=r"out='.*eval' is being written by process \d+"):
+        evaluate(eval_cfg(f"data.root={sharp}", "baselines=[orb]", f"out={tmp_path / 'eval'}"))
+    assert not (tmp_path / "eval" / "metrics.json").exists()
+    (tmp_path / ".eval.lock").unlink()
+    evaluate(eval_cfg(f"data.root={sharp}", "baselines=[orb]", f"out={tmp_path / 'eval'}"))  # then it runs
+    assert (tmp_path / "eval" / "metrics.json").exists() and not (tmp_path / ".eval.lock").exists()
+
+
 def test_one_baseline_name_without_brackets_is_a_list_of_one(sharp_and_blurry, tmp_path):
     sharp, _ = sharp_and_blurry
     result = evaluate(eval_cfg(f"data.root={sharp}", "baselines=orb", f"out={tmp_path}", "data.limit=4", "plots=false"))
