@@ -15,6 +15,7 @@ A run folder (``RUN_DIR``) holds::
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -341,6 +342,15 @@ IO_OUTPUTS = {
 CONVENTIONS = "docs/conventions.md: world x north, y east, z down; camera z the optical axis"
 
 
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None = None) -> dict:
     """Write ``model.onnx`` (verified with ONNX Runtime), ``model.pt2`` and ``model.torchscript.pt`` with a
     ``README.md`` and ``io.json`` describing the inputs and outputs; returns what was written and the check."""
@@ -359,7 +369,8 @@ def export_network(net: nn.Module, out_dir: str | Path, checkpoint: Path | None 
     io = {"inputs": dict(IO_INPUTS), "outputs": outputs, "conventions": CONVENTIONS,
           "model": getattr(net, "name", type(net).__name__), "image_size": [height, width], "batch": "dynamic",
           "checkpoint": str(checkpoint) if checkpoint else None, "max_abs_difference_to_eager": differences,
-          "files": ["model.onnx", "model.pt2", "model.torchscript.pt"]}
+          "files": ["model.onnx", "model.pt2", "model.torchscript.pt"],
+          "sha256": {name: file_sha256(out_dir / name) for name in ("model.onnx", "model.pt2", "model.torchscript.pt")}}
     head = getattr(net, "scale_head", None)
     if head is not None:
         io["sigma_calibrated"] = bool(head.calibrated)  # by posenet_lab.calibrate (the checkpoint's calibration.json)

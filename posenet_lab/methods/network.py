@@ -10,6 +10,7 @@ checkpoint, and export into the work folder otherwise.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from posenet_lab.geometry import Intrinsics
 from posenet_lab.registry import Registry
 
 from .base import METHODS, Estimate, MethodError, MethodSettings, Pair
+
+log = logging.getLogger(__name__)
 
 Runner = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], list[np.ndarray]]
 
@@ -50,11 +53,18 @@ def exported_file(net, checkpoint: Path, run: Path, backend: str, workdir: Path)
     """
     from posenet_lab.models import deploy as exporting
 
+    from posenet_lab.runs import file_sha256
+
     path = run / "export" / EXPORTED_FILES[backend]
     io_file = run / "export" / "io.json"
-    exported_from = json.loads(io_file.read_text()).get("checkpoint") if io_file.is_file() else None
+    io = json.loads(io_file.read_text()) if io_file.is_file() else {}
+    exported_from = io.get("checkpoint")
     if path.is_file() and exported_from and Path(exported_from).resolve() == Path(checkpoint).resolve():
-        return path
+        recorded = (io.get("sha256") or {}).get(path.name)
+        if recorded is not None and recorded == file_sha256(path):
+            return path
+        log.warning("%s is not the file io.json records for %s (%s): exporting the checkpoint afresh into %s",
+                    path, checkpoint, "no hash recorded" if recorded is None else "its SHA-256 differs", workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / EXPORTED_FILES[backend]
     (exporting.export_torchscript if backend == "torchscript" else exporting.export_onnx)(net, path)

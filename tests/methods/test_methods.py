@@ -81,3 +81,21 @@ def test_methods_that_need_different_cameras_are_refused():
     assert camera_of({"a": WithCamera(small), "zero": ZeroMethod()}, Intrinsics()) == small
     with pytest.raises(MethodError, match="different cameras"):
         camera_of({"a": WithCamera(small), "b": WithCamera(Intrinsics())}, Intrinsics())
+
+
+def test_a_run_export_is_used_only_when_its_hash_is_the_one_io_json_records(tmp_path, caplog):
+    from hydra.utils import instantiate
+
+    from posenet_lab.configs import compose
+    from posenet_lab.methods.network import exported_file
+    from posenet_lab.runs import export_network
+
+    net = instantiate(compose("train", ["model=table1_row8"]).model).eval()
+    checkpoint = tmp_path / "run" / "checkpoints" / "epoch_000.ckpt"
+    export_network(net, tmp_path / "run" / "export", checkpoint)
+    own = exported_file(net, checkpoint, tmp_path / "run", "torchscript", tmp_path / "work")
+    assert own == tmp_path / "run" / "export" / "model.torchscript.pt"  # the run's own file, as exported
+    own.write_bytes(own.read_bytes() + b"another network")  # replaced behind io.json's back
+    fresh = exported_file(net, checkpoint, tmp_path / "run", "torchscript", tmp_path / "work")
+    assert fresh == tmp_path / "work" / "model.torchscript.pt" and fresh.is_file()
+    assert "its SHA-256 differs" in caplog.text
