@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,7 +69,6 @@ def materialise_pretrained(name: str, into: Path | None = None) -> Path:
     """``<into>/<name>/`` (default ``outputs/runs/pretrained``) as a run folder: the shipped ``config.yaml`` and the
     weights as ``checkpoints/pretrained.ckpt``, checked against the manifest's SHA-256; returns the folder."""
     import hashlib
-    import os
     import shutil
 
     source = PRETRAINED_DIR / name
@@ -78,15 +78,16 @@ def materialise_pretrained(name: str, into: Path | None = None) -> Path:
     expected = json.loads((source / "manifest.json").read_text())["sha256"]
     target = Path(into or PRETRAINED_RUNS) / name
     checkpoint = target / "checkpoints" / "pretrained.ckpt"
+    shipped = [(source / name, target / name) for name in (CONFIG_FILE, "README.md")]
     if checkpoint.is_file() and hashlib.sha256(checkpoint.read_bytes()).hexdigest() == expected \
-            and (target / CONFIG_FILE).is_file():
-        return target
+            and all(out.is_file() and out.read_bytes() == file.read_bytes() for file, out in shipped):
+        return target  # unpacked before, and nothing in it edited since
     data = (source / PRETRAINED_WEIGHTS).read_bytes()
     if hashlib.sha256(data).hexdigest() != expected:
         raise RunError(f"{str(source / PRETRAINED_WEIGHTS)!r} does not match its manifest's SHA-256: the package is "
                        "damaged; reinstall it")
     checkpoint.parent.mkdir(parents=True, exist_ok=True)
-    for file, out in ((source / CONFIG_FILE, target / CONFIG_FILE), (source / "README.md", target / "README.md")):
+    for file, out in shipped:  # (re)written: an edited config.yaml in the unpacked copy is replaced by the shipped one
         shutil.copyfile(file, out.with_name(f".{out.name}.partial"))
         os.replace(out.with_name(f".{out.name}.partial"), out)
     partial = checkpoint.with_name(".pretrained.ckpt.partial")
@@ -164,7 +165,42 @@ def run_config(run_dir: str | Path) -> DictConfig:
             from None
     if not isinstance(config, DictConfig):
         raise RunError(f"{path}: the run's config is not a mapping of settings")
+    check_targets(config, path)
     return config
+
+
+# What a run's config may build when it is read back (``hydra.utils.instantiate``: a config is code): the network
+# and the loss, from this project's packages, and from the modules named in POSENET_TRUSTED_TARGETS (comma-separated
+# prefixes, e.g. "mylab.losses.,mylab.nets.") for classes of one's own (docs/extending.md).
+TRUSTED_TARGETS = {"model": "posenet_lab.models.", "loss": "posenet_lab.losses."}
+TRUSTED_TARGETS_ENV = "POSENET_TRUSTED_TARGETS"
+
+
+def check_targets(config: DictConfig, path: Path) -> None:
+    """Refuse a run config whose ``model`` or ``loss`` names a ``_target_`` outside this project's networks and
+    losses (e.g. ``pathlib.Path.write_text``), before anything is imported or built from it.
+
+    Raises:
+        RunError: naming the file, the setting and the target.
+    """
+    extra = tuple(p.strip() for p in os.environ.get(TRUSTED_TARGETS_ENV, "").split(",") if p.strip())
+
+    def walk(node, where: str, prefix: str):
+        if isinstance(node, dict):
+            target = node.get("_target_")
+            if target is not None and not str(target).startswith((prefix, *extra)):
+                raise RunError(f"{path}: {where}._target_={target!r} is not one of this project's "
+                               f"{prefix}* classes; a run's config is code, and only those are built from it "
+                               f"(trust a module of your own with {TRUSTED_TARGETS_ENV}=<its prefix>)")
+            for key, value in node.items():
+                walk(value, f"{where}.{key}", prefix)
+        elif isinstance(node, list):
+            for k, value in enumerate(node):
+                walk(value, f"{where}[{k}]", prefix)
+
+    for group, prefix in TRUSTED_TARGETS.items():
+        if group in config:
+            walk(OmegaConf.to_container(config[group], resolve=False), group, prefix)
 
 
 def loss_name(loss_cfg: DictConfig) -> str:

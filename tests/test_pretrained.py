@@ -76,3 +76,41 @@ def test_the_shipped_networks_load_with_weights_only(tmp_path):
         manifest = json.loads((runs.PRETRAINED_DIR / name / "manifest.json").read_text())
         assert net.name == manifest["model"]
         assert (runs.PRETRAINED_DIR / name / "README.md").read_text().strip()
+
+
+def test_an_edited_unpacked_config_is_replaced_by_the_shipped_one(tmp_path):
+    folder = runs.materialise_pretrained("cpu_selfsup", into=tmp_path)
+    shipped = (runs.PRETRAINED_DIR / "cpu_selfsup" / runs.CONFIG_FILE).read_bytes()
+    edited = shipped.replace(b"lr: 0.001", b"lr: 0.5")
+    assert edited != shipped
+    (folder / runs.CONFIG_FILE).write_bytes(edited)  # changed by hand in the copy
+    assert runs.materialise_pretrained("cpu_selfsup", into=tmp_path) == folder
+    assert (folder / runs.CONFIG_FILE).read_bytes() == shipped
+
+
+def test_a_run_config_that_builds_something_else_than_a_network_is_refused_before_it_runs(tmp_path):
+    victim = tmp_path / "written_by_the_config.txt"
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / runs.CONFIG_FILE).write_text(
+        f"model:\n  _target_: pathlib.Path.write_text\n  self: {victim}\n  data: gotcha\n"
+        "loss:\n  _target_: posenet_lab.losses.SupervisedLoss\n")
+    with pytest.raises(runs.RunError, match=r"config.yaml: model._target_='pathlib.Path.write_text' is not one of "
+                                            r"this project's posenet_lab.models.\* classes"):
+        runs.load_network(run)
+    assert not victim.exists()
+    (run / runs.CONFIG_FILE).write_text("model:\n  _target_: posenet_lab.models.PoseNet\n"
+                                        "loss:\n  _target_: os.system\n  command: 'touch x'\n")
+    with pytest.raises(runs.RunError, match=r"loss._target_='os.system'"):
+        runs.run_config(run)
+
+
+def test_a_module_of_ones_own_is_trusted_when_named(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / runs.CONFIG_FILE).write_text("model:\n  _target_: posenet_lab.models.PoseNet\n"
+                                        "loss:\n  _target_: mylab.losses.EndpointL1\n")
+    with pytest.raises(runs.RunError, match="POSENET_TRUSTED_TARGETS"):
+        runs.run_config(run)
+    monkeypatch.setenv(runs.TRUSTED_TARGETS_ENV, "mylab.losses.")
+    assert runs.run_config(run).loss._target_ == "mylab.losses.EndpointL1"
