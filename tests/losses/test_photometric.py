@@ -190,7 +190,7 @@ def test_the_shipped_self_supervised_network_predicts_held_out_pairs(tmp_path, t
     from posenet_lab.geometry import without_prior
 
     net, _ = runs.load_network(runs.materialise_pretrained("cpu_selfsup", into=tmp_path))
-    assert net.name == "pyramid4"
+    assert net.name == "table2_row6"  # experiment=cpu_fast_selfsup
     data = PairDataset(tiny_data / "test")  # the quick preset's test stream: pairs its training never read
     items = [data[i] for i in range(len(data))]
     img1, img2, homo8 = (torch.stack([s[k] for s in items]) for k in ("img1", "img2", "homo8"))
