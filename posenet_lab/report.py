@@ -44,6 +44,7 @@ def layers_text(model_cfg) -> str:
 def collect(path: Path) -> dict:
     run = Run(path)
     cfg = run.config
+    summary = run.metrics()  # RUN_DIR/metrics.json, read once
     net = instantiate(cfg.model)
     return {
         "run": str(path),
@@ -53,14 +54,14 @@ def collect(path: Path) -> dict:
         "target": cfg.data.get("target"),
         "seed": cfg.get("seed"),
         "train_pairs": (cfg.data.get("num_pairs") or {}).get("train"),
-        "epochs": run.metrics().get("epochs"),
-        "steps": run.metrics().get("global_step"),
-        "minutes": run.metrics().get("wall_s") and run.metrics()["wall_s"] / 60,
+        "epochs": summary.get("epochs"),
+        "steps": summary.get("global_step"),
+        "minutes": summary.get("wall_s") and summary["wall_s"] / 60,
         "blocks": len(net.blocks),
         "layers": layers_text(cfg.model),
         "params": count_parameters(net),
         "receptive_fields": format_receptive_fields(net.receptive_fields()),
-        "metrics": run.metrics().get("metrics", {}),
+        "metrics": summary.get("metrics", {}),
         "evaluations": run.evaluations(),
         "flights": run.flights(),
         "plots": [str(p) for p in sorted((path / "eval").glob("*/*.png"))],

@@ -253,11 +253,17 @@ def build(cfg: DictConfig, run_dir: Path) -> tuple[torch.nn.Module, PoseNetModul
     return net, module, datamodule, trainer
 
 
+def settings_of(cfg: DictConfig) -> dict:
+    """The run's resolved settings without Hydra's own, as the loggers record them."""
+    hparams = OmegaConf.to_container(cfg, resolve=True)
+    hparams.pop("hydra", None)
+    return hparams
+
+
 def record_start(cfg: DictConfig, trainer: L.Trainer, run_dir: Path) -> None:
     """``config.yaml`` and ``machine.json`` into the run folder (first process only), the settings to every
     logger."""
-    hparams = OmegaConf.to_container(cfg, resolve=True)
-    hparams.pop("hydra", None)
+    hparams = settings_of(cfg)
     if trainer.is_global_zero:
         write_config(run_dir, cfg)
         machine = describe_machine()
@@ -295,8 +301,7 @@ def write_result(cfg: DictConfig, net, module: PoseNetModule, trainer: L.Trainer
     """The metrics with the run's settings to the loggers (HParams), the best network's export (``export=true``)
     and ``RUN_DIR/metrics.json`` (with ``wall_s``, the seconds from ``started``, data generation included);
     returns its content."""
-    hparams = OmegaConf.to_container(cfg, resolve=True)
-    hparams.pop("hydra", None)
+    hparams = settings_of(cfg)
     log_hparams_with_metrics(trainer.loggers, run_hparams(hparams), metrics)
     result = {"run_dir": str(run_dir), "model": cfg.model.get("name"), "loss": module.loss.name,
               "best_checkpoint": best or None, "epochs": trainer.current_epoch, "global_step": trainer.global_step,
