@@ -12,3 +12,4 @@ census_patch: 7
 normalize: none      # none | zero: each pair's loss over its loss before the cascade (contrast-free)
 pyramid: mean        # mean: 2 x 2 means per level; gaussian: kornia's 5 x 5 binomial pyramid (25x the time)
 out_of_view: ignore  # ignore: out-of-view pixels leave the mean (the paper's); before: they keep the error they had before the cascade
+fine_warmup_pairs: 0 # a curriculum: the coarsest level first, the finer ones joining over this many training pairs

@@ -153,6 +153,20 @@ class Loss(ABC):
         except ValueError as error:
             raise ValueError(f"loss.weights: {error}") from None
 
+    @property
+    def follows_progress(self) -> bool:
+        """Whether this loss changes over training, so the training step must call :meth:`set_progress`."""
+        return False
+
+    def set_progress(self, pairs_seen: int) -> None:
+        """Told before every training step how many training pairs the run has stepped over (``global_step`` x
+        the global batch), for a loss whose form changes over training (``loss=photometric_ssim``'s SSIM share);
+        the default ignores it.
+
+        Args:
+            pairs_seen: pairs of the optimizer steps already taken (0 at the first step).
+        """
+
     @abstractmethod
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
         """One scalar loss per stage (block) of the network.

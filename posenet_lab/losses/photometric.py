@@ -331,6 +331,10 @@ class PhotometricLoss(Loss):
         out_of_view: ``ignore`` (the paper's: a pixel sampled outside image 2 leaves the mean, so that pushing a
             pair's image out of view lowers the loss, to 0 with nothing in view) or ``before``: such a pixel keeps
             its error from before the cascade, so leaving the view never pays (as ``loss=photometric_ssim`` does).
+        fine_warmup_pairs: a curriculum over the levels, in training pairs: at first only the coarsest level
+            counts, and the finer ones join one after the other, coarse to fine, each ramped linearly, all at their
+            ``level_weights`` after this many pairs (0: all from the first step). The coarse levels' basin is as
+            wide as the motion; the full-resolution level's is sharper but flat far from the truth.
 
     Example:
         >>> loss = PhotometricLoss(levels=4)      # conf/loss/photometric.yaml
@@ -353,7 +357,7 @@ class PhotometricLoss(Loss):
     def __init__(self, weights: str | Sequence[float] = "multistage", alpha: float = ALPHA,
                  epsilon: float = EPSILON, levels: int = 1, level_weights: Sequence[float] | None = None,
                  data_term: str = "charbonnier", census_patch: int = 7, normalize: str = "none",
-                 pyramid: str = "mean", out_of_view: str = "ignore") -> None:
+                 pyramid: str = "mean", out_of_view: str = "ignore", fine_warmup_pairs: int = 0) -> None:
         super().__init__(weights=weights, alpha=alpha, epsilon=epsilon)
         if int(levels) < 1 or int(levels) > 6:
             raise ValueError(f"loss.levels={levels} must be between 1 (full resolution) and 6")
@@ -370,6 +374,36 @@ class PhotometricLoss(Loss):
         if int(census_patch) < 3 or int(census_patch) % 2 == 0:
             raise ValueError(f"loss.census_patch={census_patch} must be an odd number of at least 3")
         self.census_patch = int(census_patch)
+        if int(fine_warmup_pairs) < 0:
+            raise ValueError(f"loss.fine_warmup_pairs={fine_warmup_pairs} must be 0 (no curriculum) or more")
+        self.fine_warmup_pairs = int(fine_warmup_pairs)
+        self.step_level_weights = list(self.level_weights)  # the weights of the current step (set_progress)
+
+    @property
+    def follows_progress(self) -> bool:
+        return self.fine_warmup_pairs > 0 and self.levels > 1
+
+    def set_progress(self, pairs_seen: int) -> None:
+        """The level weights after ``pairs_seen`` training pairs (``fine_warmup_pairs``): level ``l`` (0: full
+        resolution, ``levels - 1``: the coarsest) counts ``clip(u (L - 1) - (L - 2 - l), 0, 1)`` of its weight, with
+        ``u = pairs_seen / fine_warmup_pairs`` and ``L`` levels.
+
+        Example:
+            >>> loss = PhotometricLoss(levels=3, fine_warmup_pairs=1000)
+            >>> for pairs in (0, 250, 500, 750, 1000):
+            ...     loss.set_progress(pairs)
+            ...     print(pairs, loss.step_level_weights)
+            0 [0.0, 0.0, 1.0]
+            250 [0.0, 0.5, 1.0]
+            500 [0.0, 1.0, 1.0]
+            750 [0.5, 1.0, 1.0]
+            1000 [1.0, 1.0, 1.0]
+        """
+        if not self.follows_progress:
+            return
+        u, last = min(1.0, pairs_seen / self.fine_warmup_pairs), self.levels - 1
+        self.step_level_weights = [weight * min(1.0, max(0.0, u * last - (last - 1 - level)))
+                                   for level, weight in enumerate(self.level_weights)]
 
     @staticmethod
     def name_of(cfg) -> str:
@@ -452,7 +486,7 @@ class PhotometricLoss(Loss):
         if self.is_paper_form and not per_pair:
             return photometric_loss(img1, img2_warped, valid, self.alpha, self.epsilon)
         levels = img1_levels if img1_levels is not None else self.image1_levels(img1)
-        return reduce_levels(self.errors(levels, img2_warped, valid), self.level_weights, per_pair,
+        return reduce_levels(self.errors(levels, img2_warped, valid), self.step_level_weights, per_pair,
                              before if self.out_of_view == "before" else None)
 
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
@@ -471,7 +505,7 @@ class PhotometricLoss(Loss):
             with torch.no_grad():
                 before = self.errors(img1_levels, out.img2_warped[0], out.valid[0])
                 if self.normalize == "zero":
-                    scale = reduce_levels(before, self.level_weights, per_pair=True).clamp_min(1e-6).reciprocal()
+                    scale = reduce_levels(before, self.step_level_weights, per_pair=True).clamp_min(1e-6).reciprocal()
         per_pair = scale is not None
         stages = [self.pair_losses(batch.img1, w, v, per_pair, img1_levels, before)
                   for w, v in zip(out.img2_warped[1:], out.valid[1:])]

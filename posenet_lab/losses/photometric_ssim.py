@@ -90,6 +90,11 @@ class PhotometricSSIMLoss(Loss):
         alpha_ssim: weight of the SSIM term (Monodepth2: 0.85); the rest is L1.
         window_size: SSIM's Gaussian window (odd).
         weights: as :class:`~posenet_lab.losses.Loss`.
+        ssim_warmup_pairs: the SSIM share rises linearly from 0 (the L1 error alone, the paper's loss but for the
+            masks) to ``alpha_ssim`` over this many training pairs; 0: ``alpha_ssim`` from the first step. SSIM of
+            frames tens of pixels apart is nearly flat, so from the zero prediction Adam's steps on it are noise
+            and carry the cascade out of view; the L1 error's slope there points to the truth
+            (``docs/self_supervised.md``).
 
     Example:
         >>> from posenet_lab.losses import TrainingBatch
@@ -106,18 +111,39 @@ class PhotometricSSIMLoss(Loss):
     trains = "t"
     needs_warps = True
 
-    def __init__(self, alpha_ssim: float = 0.85, window_size: int = 3, weights="multistage") -> None:
+    def __init__(self, alpha_ssim: float = 0.85, window_size: int = 3, weights="multistage",
+                 ssim_warmup_pairs: int = 0) -> None:
         super().__init__(weights=weights)
         if not 0.0 <= float(alpha_ssim) <= 1.0:
             raise ValueError(f"loss.alpha_ssim={alpha_ssim} must lie in [0, 1]")
         if int(window_size) < 1 or int(window_size) % 2 == 0:
             raise ValueError(f"loss.window_size={window_size} must be a positive odd number")
+        if int(ssim_warmup_pairs) < 0:
+            raise ValueError(f"loss.ssim_warmup_pairs={ssim_warmup_pairs} must be 0 (no warm-up) or more")
         self.alpha_ssim, self.window_size = float(alpha_ssim), int(window_size)
+        self.ssim_warmup_pairs = int(ssim_warmup_pairs)
+        self.ssim_share = self.alpha_ssim  # the SSIM share of the current step (set_progress)
+
+    @property
+    def follows_progress(self) -> bool:
+        return self.ssim_warmup_pairs > 0
+
+    def set_progress(self, pairs_seen: int) -> None:
+        """The SSIM share after ``pairs_seen`` training pairs: ``alpha_ssim * min(1, pairs_seen /
+        ssim_warmup_pairs)``.
+
+        Example:
+            >>> loss = PhotometricSSIMLoss(ssim_warmup_pairs=1000)
+            >>> [(loss.set_progress(n), round(loss.ssim_share, 3))[1] for n in (0, 500, 1000, 5000)]
+            [0.0, 0.425, 0.85, 0.85]
+        """
+        if self.ssim_warmup_pairs:
+            self.ssim_share = self.alpha_ssim * min(1.0, pairs_seen / self.ssim_warmup_pairs)
 
     def stage_losses(self, batch: TrainingBatch, out: CascadeOutput) -> list[Tensor]:
         """:func:`ssim_l1` of each block's warp (``out.img2_warped[1:]``), falling back to the error before the
         cascade (``out.img2_warped[0]``) where a warp is out of view: one scalar tensor per block."""
         with torch.no_grad():
-            before = ssim_l1_map(batch.img1, out.img2_warped[0], out.valid[0], self.alpha_ssim, self.window_size)
-        return [ssim_l1(batch.img1, w, v, self.alpha_ssim, self.window_size, fallback=before)
+            before = ssim_l1_map(batch.img1, out.img2_warped[0], out.valid[0], self.ssim_share, self.window_size)
+        return [ssim_l1(batch.img1, w, v, self.ssim_share, self.window_size, fallback=before)
                 for w, v in zip(out.img2_warped[1:], out.valid[1:])]

@@ -157,6 +157,8 @@ class PoseNetModule(L.LightningModule):
 
     def training_step(self, batch: dict, batch_idx: int) -> Tensor:
         data = self.training_batch(batch, self.bidirectional)
+        if self.loss.follows_progress:
+            self.loss.set_progress(self.trainer.global_step * self.global_batch())
         loss, logs = self._step_loss(data)
         logs = {**logs, "loss": loss}
         if self.compile_settings.enabled:  # CUDA-graph replays (compile.mode=reduce-overhead) reuse output memory

@@ -121,6 +121,7 @@ def test_census_is_zero_for_the_same_image_and_blind_to_brightness():
     ("loss.normalize=batch", "loss.normalize='batch' is unknown"),
     ("loss.pyramid=laplace", "loss.pyramid='laplace' is unknown"),
     ("loss.census_patch=4", "loss.census_patch=4 must be an odd number"),
+    ("loss.fine_warmup_pairs=-1", "loss.fine_warmup_pairs=-1 must be 0"),
 ])
 def test_bad_settings_name_themselves_before_any_work(tmp_path, setting, message):
     from posenet_lab.configs import ConfigError
@@ -134,6 +135,56 @@ def test_bad_settings_name_themselves_before_any_work(tmp_path, setting, message
     with pytest.raises(ConfigError, match=message):
         train(make_cfg(tmp_path, tmp_path / "never", "loss=photometric", setting, *short()))
     assert not (tmp_path / "never").exists()
+
+
+def _warp_batch(tiny_data, count=4):
+    """A batch of validation pairs and a one-block output whose warp is image 2 moved half-way to the truth."""
+    img1, img2, homo8 = pairs(tiny_data, count)
+    t_true = homo8_translation(homo8)
+    before, valid_before = warp(img2, homo8, torch.zeros_like(t_true))
+    half, valid_half = warp(img2, homo8, 0.5 * t_true)
+    batch = TrainingBatch(img1, img2, homo8, homo8)
+    return batch, CascadeOutput(img2_warped=[before, half], valid=[valid_before, valid_half])
+
+
+def test_the_coarse_to_fine_curriculum_starts_on_the_coarsest_level_and_ends_on_all(tiny_data):
+    batch, out = _warp_batch(tiny_data)
+    curriculum = PhotometricLoss(levels=4, fine_warmup_pairs=1000)
+    assert curriculum.follows_progress and not PhotometricLoss(levels=4).follows_progress
+    curriculum.set_progress(0)
+    coarsest = PhotometricLoss(levels=4, level_weights=[0, 0, 0, 1])
+    assert torch.allclose(curriculum(batch, out).total, coarsest(batch, out).total)
+    curriculum.set_progress(1000)
+    assert torch.allclose(curriculum(batch, out).total, PhotometricLoss(levels=4)(batch, out).total)
+    curriculum.set_progress(500)  # the 1/4 level fully in, the 1/2 level half, full resolution not yet
+    assert curriculum.step_level_weights == pytest.approx([0.0, 0.5, 1.0, 1.0])
+
+
+def test_the_ssim_warm_up_starts_on_the_l1_error_and_ends_on_monodepth2s_mix(tiny_data):
+    from posenet_lab.losses.photometric_ssim import PhotometricSSIMLoss
+
+    batch, out = _warp_batch(tiny_data)
+    warming = PhotometricSSIMLoss(ssim_warmup_pairs=2048)
+    warming.set_progress(0)
+    assert torch.allclose(warming(batch, out).total, PhotometricSSIMLoss(alpha_ssim=0.0)(batch, out).total)
+    warming.set_progress(4096)
+    assert torch.allclose(warming(batch, out).total, PhotometricSSIMLoss()(batch, out).total)
+    with pytest.raises(ValueError, match="loss.ssim_warmup_pairs=-5 must be 0"):
+        PhotometricSSIMLoss(ssim_warmup_pairs=-5)
+
+
+def test_training_tells_a_curriculum_the_pairs_of_every_step(tiny_data, tmp_path, monkeypatch):
+    from posenet_lab.train import train
+
+    from ..helpers import make_cfg, short
+
+    told = []
+    original = PhotometricLoss.set_progress
+    monkeypatch.setattr(PhotometricLoss, "set_progress",
+                        lambda self, pairs: (told.append(pairs), original(self, pairs)))
+    train(make_cfg(tmp_path, tiny_data, "loss=photometric", "loss.fine_warmup_pairs=4", "test=false",
+                   "export=false", *short("trainer.limit_train_batches=3")))
+    assert told == [0, 2, 4]  # batches of 2 pairs: the pairs of the steps taken before each step
 
 
 def test_the_landscape_diagnostic_finds_the_truth_and_a_descent_towards_it(tiny_data, tmp_path):
