@@ -7,6 +7,7 @@ defaults:
   - flight: hover
   - textures: embedded   # data_gen's texture sources (conf/textures/): tiles of the floor
   - imu: mems            # the IMU's noise and biases (conf/imu/): mems | ideal (no turn-on bias)
+  - sensor: ideal        # the camera's sensor (conf/sensor/): ideal | mynteye_d1000 | random (drawn per flight)
   - _self_
 
 out: ???

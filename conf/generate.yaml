@@ -2,6 +2,7 @@
 defaults:
   - data_gen: paper
   - textures: embedded
+  - sensor: ideal       # the camera's sensor (conf/sensor/): ideal | mynteye_d1000 | random (drawn per pair)
   - _self_
 
 split: train          # train | val | test: picks the preset's split size and an independent random stream

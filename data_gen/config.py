@@ -11,6 +11,8 @@ from posenet_lab.configs import ConfigError, is_whole
 from posenet_lab.data.store import config_digest
 from posenet_lab.geometry import Intrinsics
 
+from .sensor import SensorError, SensorSpec
+
 SPLITS = ("train", "val", "test")
 SPLIT_STREAM = {name: k for k, name in enumerate(SPLITS)}
 # Settings of a run that do not change the bytes it writes (left out of the data set's identity, so that a run
@@ -94,9 +96,28 @@ def validate_preset(preset: DictConfig) -> None:
             raise ConfigError(f"{p}.split_sizes.{split}={size}: splits are {SPLITS} with sizes >= 0")
 
 
+def sensor_of(cfg: DictConfig) -> SensorSpec:
+    """The config's ``sensor`` checked (:class:`~data_gen.sensor.SensorSpec`); the ideal one where there is none."""
+    node = OmegaConf.select(cfg, "sensor")
+    try:
+        return SensorSpec.from_config(OmegaConf.to_container(node, resolve=True) if node is not None
+                                      else {"name": "ideal"})
+    except SensorError as error:
+        raise ConfigError(str(error)) from None
+
+
+def without_ideal_sensor(config: dict) -> dict:
+    """``config`` (a resolved mapping) without its ``sensor`` where that is the ideal one."""
+    sensor = config.get("sensor")
+    if sensor is not None and SensorSpec.from_config(sensor).is_ideal:
+        config = {key: value for key, value in config.items() if key != "sensor"}
+    return config
+
+
 def validate(cfg: DictConfig) -> int:
     """Check a whole ``generate`` config; returns the number of pairs to generate."""
     validate_preset(cfg.data_gen)
+    sensor_of(cfg)
     if cfg.split not in SPLITS:
         raise ConfigError(f"split={cfg.split!r} is unknown; use one of {SPLITS}")
     if cfg.num_pairs is None:
@@ -154,8 +175,9 @@ def kill_after_chunks(cfg: DictConfig) -> int | None:
 
 
 def identity(cfg: DictConfig, num_pairs: int) -> tuple[dict, str]:
-    """The settings that determine a data set's bytes, and their hash."""
-    resolved = OmegaConf.to_container(cfg, resolve=True)
+    """The settings that determine a data set's bytes, and their hash (the ideal sensor's left out: its data sets
+    are those made before the sensor model existed, byte for byte)."""
+    resolved = without_ideal_sensor(OmegaConf.to_container(cfg, resolve=True))
     for key in RUN_SETTINGS:
         resolved.pop(key, None)
     resolved.pop("hydra", None)

@@ -7,7 +7,7 @@ index, never by the number of workers), so the same command writes the same byte
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 
 import cv2
@@ -18,7 +18,8 @@ from omegaconf import OmegaConf
 from posenet_lab.data import store
 
 from . import kinematics, render
-from .config import SPLIT_STREAM, intrinsics_of
+from .config import SPLIT_STREAM, intrinsics_of, sensor_of
+from .sensor import sensor_rng
 from .textures import UnreadableTexture, build_texture_source
 
 
@@ -94,6 +95,7 @@ class PairGenerator:
         self.stream = SPLIT_STREAM[cfg.split]
         self.renderer, self.device, self.seed = str(cfg.renderer), str(cfg.device), int(cfg.seed)
         self.textures = textures if textures is not None else build_texture_source(cfg.textures, int(cfg.seed))
+        self.sensor = sensor_of(cfg)  # conf/sensor/: ideal (the render rounded), a camera, or drawn per pair
 
     def seed_key(self, index: int, attempt: int) -> np.ndarray:
         return np.array([self.seed, self.stream, index, attempt], dtype=np.int64)
@@ -124,12 +126,22 @@ class PairGenerator:
         dt = float(preset.timing.dt)
         rngs = [np.random.default_rng(self.seed_key(i, a)) for i, a in pending]
         motions = [kinematics.sample_motion(rng, preset) for rng in rngs]
+        # the sensor, drawn from each sample's own stream (nothing is drawn for a fixed one); an auto-exposing
+        # sensor sets the exposure, hence the blur, from the scene's light
+        cameras = []
+        for k, (index, attempt) in enumerate(pending):
+            camera_rng = sensor_rng(self.seed_key(index, attempt)) if not self.sensor.is_ideal else None
+            sensor = self.sensor.draw(camera_rng)
+            exposure_s, gain = sensor.exposure_and_gain(motions[k].exposure_s)
+            motions[k] = replace(motions[k], exposure_s=exposure_s)
+            cameras.append((sensor, gain, camera_rng))
         n_int = kinematics.interval_steps(float(preset.timing.fps), dt)
         n_exp = [kinematics.exposure_steps(m.exposure_s, dt) for m in motions]
         trajectories = kinematics.integrate(motions, dt, n_int + max(n_exp))
-        for (index, attempt), rng, motion, n, poses in zip(pending, rngs, motions, n_exp, trajectories):
+        for (index, attempt), rng, motion, n, poses, camera in zip(pending, rngs, motions, n_exp, trajectories,
+                                                                   cameras):
             try:
-                yield self._render_pair(index, attempt, rng, motion, n, n_int, poses, result)
+                yield self._render_pair(index, attempt, rng, motion, n, n_int, poses, result, camera)
             except UnreadableTexture as err:
                 result.skipped_files.setdefault(err.reason, set()).add(err.path)
                 yield None
@@ -137,7 +149,7 @@ class PairGenerator:
                 result.rejected_horizon += 1
                 yield None
 
-    def _render_pair(self, index, attempt, rng, motion, n_exp, n_int, poses, result):
+    def _render_pair(self, index, attempt, rng, motion, n_exp, n_int, poses, result, camera):
         preset = self.preset
         steps1, steps2 = kinematics.render_steps(n_exp, n_int)
         placement = preset.placement
@@ -163,7 +175,8 @@ class PairGenerator:
                 blurry = render.render_torch(image, tex_H_img, self.height, self.width, self.device)
             else:
                 blurry = render.render_cv2(image, tex_H_img, self.height, self.width)
-            images.append(render.to_uint8(blurry))
+            sensor, gain, camera_rng = camera
+            images.append(sensor.capture(blurry, motion.exposure_s, gain, camera_rng))
             counts.append(len(tex_H_img))
             gradients.append(mean_gradient(images[-1]))
             if gradients[-1] < min_gradient:  # a texture-poor image 1 rejects the pair: image 2 is not rendered

@@ -8,12 +8,14 @@ import multiprocessing as mp
 import os
 import signal
 import time
+from pathlib import Path
 
 import cv2
 import torch
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from posenet_lab.cli import check_writable
 from posenet_lab.data import store
 from posenet_lab.machine import usable_cores
 
@@ -51,6 +53,7 @@ def generate(cfg: DictConfig) -> dict:
     kill_after = kill_after_chunks(cfg)
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
     config, config_hash = identity(cfg, num_pairs)
+    check_writable(Path(str(cfg.out)), "out")  # a read-only folder fails here, naming it
     with store.writer_lock(cfg.out):  # one writer per data set: a second run on the same out= is refused
         return _fill(cfg, num_pairs, kill_after, textures, config, config_hash)
 

@@ -25,11 +25,12 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from posenet_lab import __version__
-from posenet_lab.cli import reports_errors
+from posenet_lab.cli import check_writable, reports_errors
 from posenet_lab.configs import ConfigError
 from posenet_lab.data import store
 
-from . import render
+from .config import without_ideal_sensor
+from .sensor import sensor_rng
 from .flights.settings import Plan
 from .flights.simulator import Simulation, all_render_poses, frame_poses, make_renderer, simulate
 from .flights.trajectory import speed_over_height
@@ -44,7 +45,7 @@ RUN_SETTINGS = ("hydra", "out", "overwrite", "progress")
 
 
 def provenance(plan: Plan, floor, stats: dict) -> dict:
-    config = OmegaConf.to_container(plan.cfg, resolve=True)
+    config = without_ideal_sensor(OmegaConf.to_container(plan.cfg, resolve=True))
     for key in RUN_SETTINGS:
         config.pop(key, None)
     return {
@@ -81,6 +82,7 @@ def fly(cfg: DictConfig) -> dict:
     sim = simulate(cfg)
     plan = sim.plan
     textures = build_texture_source(cfg.textures, int(cfg.seed))  # fails early on a bad texture folder
+    check_writable(plan.out, "out")  # a read-only folder fails here, naming it
     with store.writer_lock(plan.out):  # a second writer of the same out= is refused, naming the first
         check_replaceable(plan.out)
         poses = all_render_poses(plan)
@@ -161,7 +163,9 @@ def write_flight(cfg: DictConfig, sim, folder: Path, floor, renderer, poses) -> 
     try:
         bar = tqdm(total=len(plan.frame_ns), unit="frame", disable=not cfg.progress, desc="rendering frames")
         for k, ns in enumerate(plan.frame_ns):
-            writer.write_frame(k, int(ns), render.to_uint8(renderer(poses[k])))
+            frame_rng = None if plan.sensor.is_ideal else sensor_rng([int(cfg.seed), k])
+            writer.write_frame(k, int(ns), plan.sensor.capture(renderer(poses[k]), plan.exposure_s,
+                                                               plan.sensor_gain, frame_rng))
             bar.update(1)
         bar.close()
     finally:

@@ -3,13 +3,15 @@
 * :func:`reports_errors`: a foreseen error is one line naming the setting or file, not a traceback. Every app's
   errors for bad settings and inputs are ``ValueError`` subclasses (``ConfigError``, ``DatasetError``,
   ``SequenceError``, ...), ``RunError``, or a missing / existing file; such an error prints ``error: <message>``
-  on stderr and exits with status 1. ``HYDRA_FULL_ERROR=1`` shows the whole traceback instead, as Hydra does.
-  Anything else (a bug) keeps its traceback.
+  on stderr and exits with status 1. So does an error of the file system that is no bug (no permission, a read-only
+  or full disk: :func:`file_system_error`), naming the path and its folder. ``HYDRA_FULL_ERROR=1`` shows the
+  whole traceback instead, as Hydra does. Anything else (a bug) keeps its traceback.
 * :func:`parse_options`: ``key=value`` arguments of the small command-line tools (summary, export, report).
 """
 
 from __future__ import annotations
 
+import errno
 import functools
 import os
 import sys
@@ -23,6 +25,52 @@ from posenet_lab.errors import CheckpointNotWritten, RunError
 # FloatingPointError: training's NonFiniteLossError (a loss that became NaN or inf, with the step and a remedy).
 FORESEEN = (ValueError, RunError, FileNotFoundError, FileExistsError, NotADirectoryError, FloatingPointError,
             CheckpointNotWritten)
+
+
+# Errors of the file system that say nothing of the program: the folder's permissions, a read-only or full disk.
+FILE_SYSTEM_ERRNOS = {errno.EACCES: "permission denied", errno.EPERM: "operation not permitted",
+                      errno.EROFS: "read-only file system", errno.ENOSPC: "no space left on the device",
+                      errno.EDQUOT: "disk quota exceeded"}
+
+
+def file_system_error(error: OSError) -> str | None:
+    """The one line for an ``OSError`` of :data:`FILE_SYSTEM_ERRNOS`, naming the path and, where the path does not
+    exist yet (a file or folder being made), the folder it was to be made in; ``None`` for any other error.
+
+    Example:
+        >>> file_system_error(PermissionError(13, "Permission denied", "/proc/made/here"))
+        "cannot write '/proc/made/here' into the folder '/proc' (permission denied): make it writable, or choose \
+another output folder"
+        >>> file_system_error(ConnectionResetError(104, "Connection reset by peer")) is None
+        True
+    """
+    if isinstance(error, PermissionError) and error.errno is None:
+        return str(error)  # raised with a message of its own (check_writable)
+    reason = FILE_SYSTEM_ERRNOS.get(error.errno)
+    if reason is None:
+        return None
+    if error.filename is None:
+        return f"{error.strerror or error} ({reason})"
+    path = Path(os.fsdecode(error.filename))
+    if path.exists():
+        return f"{str(path)!r}: {reason}"
+    folder = next((p for p in path.parents if p.exists()), path.parent)
+    return (f"cannot write {str(path)!r} into the folder {str(folder)!r} ({reason}): make it writable, or choose "
+            "another output folder")
+
+
+def check_writable(folder: Path, setting: str) -> None:
+    """Refuse, before any work, an output ``folder`` that cannot be made or written (a read-only folder above it, a
+    file in its place), naming the setting and the folder that refuses."""
+    folder = Path(folder)
+    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    if not existing.is_dir():
+        where = "is" if existing == folder else f"lies under {str(existing)!r}, which is"
+        raise NotADirectoryError(f"{setting}={str(folder)!r} {where} a file, not a folder: choose another {setting}=")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        what = "is" if existing == folder else f"would be made in {str(existing)!r}, which is"
+        raise PermissionError(f"{setting}={str(folder)!r} {what} not writable (read-only, or another user's): "
+                              f"choose another {setting}= or make it writable")
 
 
 class JobFailed(RuntimeError):
@@ -46,11 +94,16 @@ def reports_errors(app: Callable) -> Callable:
         try:
             return app(*args, **kwargs)
         except FORESEEN as error:
-            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+            failure, message = error, str(error)
+        except OSError as error:
+            failure, message = error, file_system_error(error)
+            if message is None:
                 raise
-            if _in_a_sweep():
-                raise JobFailed(f"error: {error}") from None
-            raise SystemExit(f"error: {error}") from None
+        if os.environ.get("HYDRA_FULL_ERROR") == "1":
+            raise failure
+        if _in_a_sweep():
+            raise JobFailed(f"error: {message}") from None
+        raise SystemExit(f"error: {message}") from None
 
     return task
 

@@ -21,7 +21,7 @@ import torch
 from omegaconf import DictConfig
 
 from posenet_lab.baselines import MATCHERS as FEATURES
-from posenet_lab.cli import reports_errors
+from posenet_lab.cli import check_writable, reports_errors
 from posenet_lab.configs import frame_selection, mapping_of
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.conventions import PASS_RATIO
@@ -55,6 +55,7 @@ def fly(cfg: DictConfig) -> dict:
         check_output_belongs_to(out, sequence.source, "fly")
     except ValueError as error:
         raise FlightError(str(error)) from None
+    check_writable(out, "out")  # before the flight is run: a read-only folder fails here, naming it
     methods = build_methods(names, dataclasses.replace(settings, run=run_dir, workdir=out / "work"), prior,
                             bool(cfg.equalize), sequence)
     target = camera_of(methods, Intrinsics())

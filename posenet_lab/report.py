@@ -2,7 +2,10 @@
 
 Collects every run's config, ``metrics.json``, evaluations (``RUN_DIR/eval/*/metrics.json``), parameter count and
 receptive fields into ``report.md`` and a self-contained ``report.html`` (tables in the shape of the paper's Tables
-I-III, one row per run, and the evaluation plots embedded). A sweep folder stands for all its jobs.
+I-III, one row per run, and the evaluation plots embedded). A sweep folder stands for all its jobs; each run's
+status says whether it finished (its final ``metrics.json``), failed (the error its sweep recorded in ``FAILED``)
+or is incomplete (killed, or still running), and the jobs of a sweep that never started are listed too. A result
+file that is not valid JSON (cut short) is skipped, with a note naming it.
 """
 
 from __future__ import annotations
@@ -13,12 +16,16 @@ import json
 import sys
 from pathlib import Path
 
+import yaml
+from hydra.errors import HydraException
 from hydra.utils import instantiate
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
-from posenet_lab.cli import parse_options
+from posenet_lab.cli import FAILED_FILE, check_writable, parse_options, reports_errors
 from posenet_lab.models.describe import count_parameters
 from posenet_lab.models.paper import format_millions, format_receptive_fields
-from posenet_lab.runs import Run, RunError, find_runs, loss_name
+from posenet_lab.runs import Run, find_runs, is_run, loss_name
 
 
 def layers_text(model_cfg) -> str:
@@ -41,13 +48,40 @@ def layers_text(model_cfg) -> str:
     return prefix + "; ".join(parts)
 
 
-def collect(path: Path) -> dict:
+def run_status(path: Path, summary: dict) -> str:
+    """``finished`` (the final ``metrics.json``), ``failed: <the error's first line>`` (the ``FAILED`` file a failed
+    sweep job leaves) or ``incomplete (...)`` (killed, or still running: no final metrics)."""
+    failed = path / FAILED_FILE
+    if failed.is_file():
+        lines = failed.read_text(errors="replace").strip().splitlines()
+        # "job N (overrides) failed: error: <message>"
+        reason = lines[0].split(" failed: ", 1)[-1].removeprefix("error: ") if lines else ""
+        return f"failed: {reason}" if reason else "failed"
+    if "metrics" in summary:
+        return "finished"
+    if (path / "metrics.json").exists():
+        return "incomplete (metrics.json unreadable or without final metrics)"
+    return "incomplete (no final metrics.json)"
+
+
+def collect(path: Path, notes: list[str] | None = None) -> dict:
+    """One run's row of the tables; a result file that is not valid JSON is left out, with a note in ``notes``."""
+    notes = [] if notes is None else notes
     run = Run(path)
     cfg = run.config
-    summary = run.metrics()  # RUN_DIR/metrics.json, read once
-    net = instantiate(cfg.model)
+    summary = run.metrics(notes)  # RUN_DIR/metrics.json, read once
+    status = run_status(path, summary)
+    try:
+        net = instantiate(cfg.model)
+    except (HydraException, OmegaConfBaseException, TypeError, ValueError) as error:
+        if status == "finished":
+            raise
+        notes.append(f"{path} ({status}): left out of the tables, its network does not build ({error})")
+        return {"run": str(path), "status": status, "tabled": False, "plots": []}
     return {
         "run": str(path),
+        "status": status,
+        "tabled": True,
         "model": cfg.model.get("name"),
         "loss": loss_name(cfg.loss),
         "weights": cfg.loss.get("weights"),
@@ -62,10 +96,37 @@ def collect(path: Path) -> dict:
         "params": count_parameters(net),
         "receptive_fields": format_receptive_fields(net.receptive_fields()),
         "metrics": summary.get("metrics", {}),
-        "evaluations": run.evaluations(),
-        "flights": run.flights(),
+        "evaluations": run.evaluations(notes),
+        "flights": run.flights(notes),
         "plots": [str(p) for p in sorted((path / "eval").glob("*/*.png"))],
     }
+
+
+def jobs_not_run(paths: list[Path], notes: list[str]) -> list[dict]:
+    """The jobs of each sweep among ``paths`` without a run folder (the sweep was stopped before they started): from
+    the sweep's ``multirun.yaml``, for Hydra's basic sweeper (whose jobs are known in advance), in job order."""
+    missing = []
+    for sweep in paths:
+        path = sweep / "multirun.yaml"
+        if is_run(sweep) or not path.is_file():
+            continue
+        try:
+            hydra_cfg = OmegaConf.load(path).hydra
+            if not str(hydra_cfg.sweeper.get("_target_", "")).endswith("BasicSweeper"):
+                continue  # e.g. Optuna's: its jobs are chosen as the sweep goes
+            from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+            from hydra.core.override_parser.overrides_parser import OverridesParser
+
+            params = [f"{key}={value}" for key, value in (hydra_cfg.sweeper.get("params") or {}).items()]
+            overrides = OverridesParser.create().parse_overrides(params + list(hydra_cfg.overrides.task))
+            jobs = [job for batch in BasicSweeper.split_arguments(overrides, None) for job in batch]
+        except (yaml.YAMLError, HydraException, OmegaConfBaseException, ValueError) as error:
+            notes.append(f"{path}: its jobs could not be read ({error}); jobs that never ran are not listed")
+            continue
+        for number, job in enumerate(jobs):  # job folders are named by number (conf/hydra/default.yaml)
+            if not is_run(sweep / str(number)):
+                missing.append({"run": str(sweep / str(number)), "status": f"not run ({' '.join(job)})"})
+    return missing
 
 
 def is_self_supervised(loss: str) -> bool:
@@ -94,7 +155,14 @@ def _network_stats(row: dict) -> tuple[str, str, str]:
     return "–", _triple(std) if None not in std else "–", _triple(median) if None not in median else "–"
 
 
-def tables(rows: list[dict]) -> str:
+def _cell(text: str) -> str:
+    """``text`` as one table cell (no ``|``, one line)."""
+    return " ".join(str(text).replace("|", "/").split())
+
+
+def tables(rows: list[dict], others: list[dict] = (), notes: list[str] = ()) -> str:
+    """The report's tables of ``rows`` (collected runs), then every run with its status (``others``: those not in
+    the tables: sweep jobs never run, or whose network does not build) and the ``notes``."""
     out = ["## Table I shape: networks", "",
            "| run | network | blocks | conv/ kernel/ stride | params | RF | loss (weights) | inlier rate (%) | "
            "EPE std (1e-3) | median abs EPE (1e-3) |", "|---|---|---|---|---|---|---|---|---|---|"]
@@ -110,7 +178,7 @@ def tables(rows: list[dict]) -> str:
                    f"{_network_stats(r)[1]} |")
     out += ["", "## Table III shape: supervision, with each run's budget", "",
             "| run | network | learning (loss) | labels | seed | training pairs | epochs | steps | minutes | "
-            "inlier rate (%) | EPE std (1e-3) | median abs EPE (1e-3) |", "|---" * 12 + "|"]
+            "inlier rate (%) | EPE std (1e-3) | median abs EPE (1e-3) | status |", "|---" * 13 + "|"]
     for i, r in enumerate(rows):
         inl, std, med = _network_stats(r)
         selfsup = is_self_supervised(r["loss"])
@@ -118,7 +186,7 @@ def tables(rows: list[dict]) -> str:
         budget = [_or_dash(r.get(k)) for k in ("seed", "train_pairs", "epochs", "steps")]
         minutes = f"{r['minutes']:.1f}" if r.get("minutes") else "–"
         out.append(f"| {i} | {r['model']} | {learning} | {'none' if selfsup else r['target']} | {' | '.join(budget)} | "
-                   f"{minutes} | {inl} | {std} | {med} |")
+                   f"{minutes} | {inl} | {std} | {med} | {_cell(r['status'])} |")
     comparisons = [(r, name, e) for r in rows for name, e in r["evaluations"].items()]
     if comparisons:
         out += ["", "## Evaluations: network against baselines", "", "| run | data | method | inlier rate (%) | "
@@ -137,7 +205,10 @@ def tables(rows: list[dict]) -> str:
                                f"{_triple(m['epe_median_abs'])} | {_triple(m['rmse'])} | {share} | {speed} |")
     out += uncertainty_table(comparisons)
     out += flight_tables(rows)
-    out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`" for i, r in enumerate(rows)]
+    out += ["", "## Runs", ""] + [f"{i}. `{r['run']}`: {_cell(r['status'])}" for i, r in enumerate(rows)]
+    out += [f"- `{r['run']}`: {_cell(r['status'])} (not in the tables)" for r in others]
+    if notes:
+        out += ["", "## Notes", ""] + [f"- {_cell(note)}" for note in notes]
     return "\n".join(out) + "\n"
 
 
@@ -240,22 +311,29 @@ def markdown_to_html(markdown: str, plots: list[str]) -> str:
            f"</style></head><body>{''.join(body)}</body></html>\n"
 
 
+@reports_errors
 def main(argv: list[str] | None = None) -> int:
+    """``python -m posenet_lab.report runs=DIR[,DIR...] out=DIR``: a bad input is one line naming it."""
     argv = sys.argv[1:] if argv is None else argv
     options, _ = parse_options(argv, "python -m posenet_lab.report runs=DIR[,DIR...] out=DIR",
                                allowed={"runs", "out"}, required={"runs", "out"})
     paths = [Path(p.strip()) for p in options["runs"].strip("[]").split(",") if p.strip()]
-    try:
-        rows = [collect(run) for run in find_runs(paths)]
-    except RunError as error:
-        raise SystemExit(f"error: {error}") from None
     out = Path(options["out"])
+    check_writable(out, "out")  # an out= that is a file, or read-only, fails before any run is read
+    notes: list[str] = []
+    collected = [collect(run, notes) for run in find_runs(paths)]
+    rows = [r for r in collected if r["tabled"]]
+    others = [r for r in collected if not r["tabled"]] + jobs_not_run(paths, notes)
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
-    markdown = "# posenet_lab report\n\n" + tables(rows)
+    markdown = "# posenet_lab report\n\n" + tables(rows, others, notes)
     (out / "report.md").write_text(markdown)
     (out / "report.html").write_text(markdown_to_html(markdown, [p for r in rows for p in r["plots"]]))
     (out / "runs.json").write_text(json.dumps(rows, indent=2) + "\n")
-    print(f"wrote {out / 'report.md'} and {out / 'report.html'} ({len(rows)} runs)")
+    unfinished = sum(r["status"] != "finished" for r in collected + others)
+    print(f"wrote {out / 'report.md'} and {out / 'report.html'} ({len(rows)} runs"
+          + (f"; {unfinished} not finished: see their status" if unfinished else "") + ")")
     return 0
 
 

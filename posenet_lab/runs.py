@@ -332,16 +332,37 @@ class Run:
     def network(self, which: str = "best") -> tuple[nn.Module, Path]:
         return load_network(self.path, which)
 
-    def metrics(self) -> dict:
+    def metrics(self, skipped: list[str] | None = None) -> dict:
+        """``metrics.json`` (``{}`` where there is none; ``skipped``: as :func:`read_json`)."""
         path = self.path / "metrics.json"
-        return json.loads(path.read_text()) if path.exists() else {}
+        return (read_json(path, skipped) or {}) if path.exists() else {}
 
-    def evaluations(self) -> dict[str, dict]:
-        return {p.parent.name: json.loads(p.read_text()) for p in sorted((self.path / "eval").glob("*/metrics.json"))}
+    def evaluations(self, skipped: list[str] | None = None) -> dict[str, dict]:
+        """Every evaluation's ``eval/<data set>/metrics.json`` by data set (``skipped``: as :func:`read_json`)."""
+        read = {p.parent.name: read_json(p, skipped) for p in sorted((self.path / "eval").glob("*/metrics.json"))}
+        return {name: data for name, data in read.items() if data is not None}
 
-    def flights(self) -> list[dict]:
-        """Every ``python -m posenet_lab.fly`` result of the run (``fly/<sequence>/<variant>/metrics.json``)."""
-        return [json.loads(p.read_text()) for p in sorted((self.path / "fly").glob("*/*/metrics.json"))]
+    def flights(self, skipped: list[str] | None = None) -> list[dict]:
+        """Every ``python -m posenet_lab.fly`` result of the run (``fly/<sequence>/<variant>/metrics.json``;
+        ``skipped``: as :func:`read_json`)."""
+        read = [read_json(p, skipped) for p in sorted((self.path / "fly").glob("*/*/metrics.json"))]
+        return [data for data in read if data is not None]
+
+
+def read_json(path: Path, skipped: list[str] | None = None) -> dict | None:
+    """The JSON object in ``path``. One that is not valid JSON (a file cut short) raises :class:`RunError` naming
+    it, or, given a ``skipped`` list, is left out (``None``) with a note naming it appended there."""
+    try:
+        data = json.loads(Path(path).read_text())
+        problem = None if isinstance(data, dict) else f"expected a JSON object, got {type(data).__name__}"
+    except ValueError as error:  # a JSONDecodeError, or a UnicodeDecodeError
+        problem = f"not valid JSON, cut short or damaged ({error})"
+    if problem is None:
+        return data
+    if skipped is None:
+        raise RunError(f"{path}: {problem}")
+    skipped.append(f"skipped {path}: {problem}")
+    return None
 
 
 def find_runs(paths: list[Path]) -> list[Path]:
@@ -442,6 +463,7 @@ __all__ = [
     "network_state",
     "pack_pretrained",
     "pretrained_names",
+    "read_json",
     "resolve_run",
     "run_config",
     "write_config",

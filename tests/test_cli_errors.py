@@ -28,6 +28,7 @@ def run_app(module: str, *args: str, full_error: bool = False) -> subprocess.Com
     ("data_gen.export_planar", ["root={tmp}/nothing", "out={tmp}/planar"], "nothing"),
     ("data_gen.import_planar", ["root={tmp}/nothing", "out={tmp}/native"], "PoseNet_Planar folder"),
     ("data_gen.simulate", ["out={tmp}/flight", "imu.rate_hz=-5"], "imu.rate_hz"),
+    ("data_gen.simulate", ["out={tmp}/flight", "duration_s=1e9"], "duration_s=1e+09 would need about 95.7 TiB"),
     ("posenet_lab.evaluate", ["data.root={tmp}/nothing", "window=0"], "window=0"),
     ("posenet_lab.fly", ["sequence={tmp}/nothing"], "nothing"),
     ("posenet_lab.train", ["optimizer.warmup_steps=-1", "data.root={tmp}/data"], "optimizer.warmup_steps=-1"),

@@ -6,6 +6,7 @@ simulation share exact times) and the trajectory, already checked for feasibilit
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,7 +18,8 @@ from posenet_lab.configs import is_number
 from posenet_lab.geometry import Intrinsics
 from posenet_lab.sequences.sequence import CameraModel, SequenceError
 
-from ..config import ConfigError, check_device
+from ..config import ConfigError, check_device, sensor_of
+from ..sensor import Sensor, sensor_rng
 from .camera_rig import CAMERA_TILTS_DEG, cam_T_body
 from .trajectory import AXES, TERM_KINDS, YAW_MODES, States, Trajectory
 
@@ -45,7 +47,8 @@ class Plan:
     exposure_s: float
     renders: int
     states: States | None = None  # at imu_ns: the ground truth
-
+    sensor: Sensor = Sensor()     # the camera's sensor (drawn once per flight from seed) and its gain
+    sensor_gain: float = 1.0
 
     def relative(self, ns: np.ndarray) -> np.ndarray:
         """Seconds since the flight's start of clock times ``ns``."""
@@ -163,7 +166,7 @@ def camera_model(cfg: DictConfig, fmt: str) -> CameraModel:
         for key in ("euroc.width", "euroc.height"):
             _number(cfg, key, positive=True, integer=True)
         for key in ("fx", "fy", "cx", "cy"):
-            _number(cfg, f"euroc.intrinsics.{key}")
+            _number(cfg, f"euroc.intrinsics.{key}", positive=key in ("fx", "fy"))
         try:
             intr = Intrinsics(width=int(cfg.euroc.width), height=int(cfg.euroc.height), **cfg.euroc.intrinsics)
         except (TypeError, ValueError) as error:
@@ -172,6 +175,9 @@ def camera_model(cfg: DictConfig, fmt: str) -> CameraModel:
     for key in ("uzh_fpv.width", "uzh_fpv.height"):
         _number(cfg, key, positive=True, integer=True)
     fu, fv, pu, pv = _vector(cfg, "uzh_fpv.intrinsics", 4)
+    if not (fu > 0 and fv > 0):
+        raise ConfigError(f"uzh_fpv.intrinsics={OmegaConf.to_container(cfg.uzh_fpv.intrinsics)} must start with "
+                          "positive focal lengths fu, fv")
     k = _vector(cfg, "uzh_fpv.distortion_coeffs", 4)
     _number(cfg, "uzh_fpv.timeshift_cam_imu")
     try:
@@ -179,6 +185,36 @@ def camera_model(cfg: DictConfig, fmt: str) -> CameraModel:
                            float(pv), "equidistant", tuple(float(c) for c in k))
     except SequenceError as error:
         raise ConfigError(f"uzh_fpv.intrinsics / uzh_fpv.width / uzh_fpv.height: {error}") from None
+
+
+# float64 numbers held per sample while a flight is simulated: the states (t, position, velocity, acceleration,
+# world_R_body, body rates, specific force: 25), the clock, and the IMU readings and biases (12) or the range (1).
+NUMBERS_PER_IMU_SAMPLE, NUMBERS_PER_RANGE_SAMPLE, NUMBERS_PER_RENDER = 38, 27, 7
+
+
+def memory_needed(duration_s: float, imu_rate: float, range_rate: float, fps: float, renders: int) -> int:
+    """Bytes (at least) that the simulated signals of a flight of ``duration_s`` take in memory at once."""
+    numbers = duration_s * (imu_rate * NUMBERS_PER_IMU_SAMPLE + range_rate * NUMBERS_PER_RANGE_SAMPLE
+                            + fps * renders * NUMBERS_PER_RENDER)
+    return int(8 * numbers)
+
+
+def check_memory(needed: int, duration_s: float) -> None:
+    """Refuse a flight whose signals would not fit in this machine's memory, before anything is allocated."""
+    available = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if needed > available:
+        raise ConfigError(f"duration_s={duration_s:g} would need about {format_bytes(needed)} of memory for the "
+                          f"simulated IMU, ground truth, range finder and render poses; this machine has "
+                          f"{format_bytes(available)}: shorten duration_s (or lower imu.rate_hz / camera_timing.fps)")
+
+
+def format_bytes(size: float) -> str:
+    """A size in bytes as ``1.46 TiB``."""
+    units = ("B", "KiB", "MiB", "GiB", "TiB", "PiB")
+    k = 0
+    while size >= 1024 and k < len(units) - 1:
+        size, k = size / 1024, k + 1
+    return f"{size:.3g} {units[k]}"
 
 
 def clock(start_ns: int, duration_s: float, rate_hz: float) -> np.ndarray:
@@ -206,6 +242,11 @@ def validate(cfg: DictConfig, check_out: bool = True) -> Plan:
     if exposure > 1.0 / fps + 1e-12:
         raise ConfigError(f"camera_timing.exposure_s={exposure} exceeds the frame interval 1 / camera_timing.fps = "
                           f"{1.0 / fps:.6f} s")
+    sensor = sensor_of(cfg).draw(sensor_rng([int(cfg.seed)]))
+    exposure, sensor_gain = sensor.exposure_and_gain(exposure)  # sensor.exposure=auto: set by the scene's light
+    if exposure > 1.0 / fps + 1e-12:
+        raise ConfigError(f"sensor.max_exposure_s={sensor.max_exposure_s} lets the exposure ({exposure} s in this "
+                          f"light) exceed the frame interval 1 / camera_timing.fps = {1.0 / fps:.6f} s")
     if exposure > duration:
         raise ConfigError(f"duration_s={duration} is shorter than one exposure (camera_timing.exposure_s={exposure})")
     renders = int(_number(cfg, "render.renders_per_exposure", positive=True, integer=True))
@@ -256,13 +297,14 @@ def validate(cfg: DictConfig, check_out: bool = True) -> Plan:
     if check_out and out.is_dir() and any(out.iterdir()) and not cfg.overwrite:
         raise ConfigError(f"out={str(out)!r} is not empty; choose another folder or set overwrite=true")
 
+    check_memory(memory_needed(duration, imu_rate, range_rate, fps, renders), duration)
     start_ns = int(round(float(cfg.start_time_s) * 1e9))
     imu_ns = clock(start_ns, duration, imu_rate)
     count = int(np.floor((duration - exposure) * fps + 1e-9)) + 1
     frame_ns = start_ns + np.rint((exposure / 2 + np.arange(count) / fps) * 1e9).astype(np.int64)
     range_ns = clock(start_ns, duration, range_rate)
     plan = Plan(cfg, out, fmt, camera_name, trajectory, cam_T_body(camera_name, lever), camera, imu_ns, frame_ns,
-                range_ns, start_ns, exposure, renders)
+                range_ns, start_ns, exposure, renders, sensor=sensor, sensor_gain=sensor_gain)
     plan.states = trajectory.states(plan.relative(imu_ns))
     check_feasible(plan.states, cfg, trajectory)
     return plan

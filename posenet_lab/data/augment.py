@@ -12,8 +12,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+from omegaconf import ListConfig
 from torch import Tensor, nn
 
+from posenet_lab.configs import is_number
 from posenet_lab.registry import Registry
 
 AUGMENTATIONS: Registry = Registry("augmentation", setting="data.augment")
@@ -54,13 +56,44 @@ class PairAugmentation(nn.Module):
         return self.independent(img1).clamp(0, 1), self.independent(img2).clamp(0, 1)
 
 
+def _number(name: str, value, low: float, high: float | None = None) -> float:
+    """``value`` of ``data.augment_settings.<name>`` as a float within ``[low, high]``; else refused naming it."""
+    bounds = f">= {low:g}" if high is None else f"within [{low:g}, {high:g}]"
+    if not is_number(value) or value < low or (high is not None and value > high):
+        raise ValueError(f"data.augment_settings.{name}={value!r} must be a number {bounds}")
+    return float(value)
+
+
+def _range(name: str, value, low: float, high: float | None = None, low_open: bool = False) -> tuple[float, float]:
+    """``value`` of ``data.augment_settings.<name>`` as a ``(low, high)`` range inside the bounds (``low_open``:
+    above ``low``), not inverted; else refused naming it."""
+    values = list(value) if isinstance(value, (list, tuple, ListConfig)) else None
+    valid = values is not None and len(values) == 2 and all(is_number(v) for v in values)
+    if valid:
+        first, last = values
+        valid = first <= last and (first > low if low_open else first >= low) and (high is None or last <= high)
+    if not valid:
+        bounds = f"{'above' if low_open else '>='} {low:g}" + ("" if high is None else f" and <= {high:g}")
+        raise ValueError(f"data.augment_settings.{name}={values if values is not None else value!r} must be "
+                         f"[low, high] with low <= high, both {bounds}")
+    return float(values[0]), float(values[1])
+
+
 @AUGMENTATIONS.register("camera")
 def camera(brightness: Sequence[float] = (0.9, 1.1), contrast: Sequence[float] = (0.8, 1.2),
            gamma: Sequence[float] = (0.8, 1.25), vignetting: Sequence[float] = (0.0, 0.3),
            noise_std: float = 0.01, p: float = 0.5) -> PairAugmentation:
     """Brightness (an additive offset ``factor - 1``), contrast and gamma per pair, each with probability ``p``;
-    vignetting per pair; Gaussian sensor noise of ``noise_std`` (grey levels / 255) per image."""
+    vignetting per pair; Gaussian sensor noise of ``noise_std`` (grey levels / 255) per image. A bad setting is
+    refused here, before any work, naming it (``data.augment_settings.gamma=[2.0, 1.0] must be ...``)."""
     import kornia.augmentation as KA  # imported here: only runs that augment pay for it
+
+    brightness = _range("brightness", brightness, 0.0, 2.0)  # kornia's factor: 1 leaves the image as it is
+    contrast = _range("contrast", contrast, 0.0)
+    gamma = _range("gamma", gamma, 0.0, low_open=True)
+    vignetting = _range("vignetting", vignetting, 0.0, 1.0)
+    noise_std = _number("noise_std", noise_std, 0.0)
+    p = _number("p", p, 0.0, 1.0)
 
     shared = [
         KA.RandomBrightness(tuple(brightness), p=p),

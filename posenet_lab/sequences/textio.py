@@ -54,6 +54,29 @@ def numbers(rows: list[list[str]], start: int, stop: int) -> np.ndarray:
     return np.array([[float(f) for f in row[start:stop]] for row in rows], dtype=np.float64)
 
 
+def nanoseconds(rows: list[list[str]], lines: list[int], path: Path, what: str, column: int = 0) -> np.ndarray:
+    """Field ``column`` of every row as integer nanoseconds ``(N,)`` int64 (EuRoC's timestamps). A value written
+    as a float (``1.0011e11``, ``100015000000.5``) is refused, naming the file and the line: float64 holds whole
+    nanoseconds exactly only below 2**53 ns (104 days), so a float-written clock of today's epoch has lost digits."""
+    values = []
+    for row, line in zip(rows, lines):
+        field = row[column]
+        if not re.fullmatch(r"[+-]?[0-9]+", field) or not -2**63 <= int(field) < 2**63:
+            raise SequenceError(f"{path}:{line}: {what} timestamp {field!r} is not written as an integer "
+                                "(this column holds whole nanoseconds, e.g. 1403636579763555584)")
+        values.append(int(field))
+    return np.array(values, dtype=np.int64)
+
+
+def check_quaternions(q: np.ndarray, path: Path, lines: list[int], what: str) -> None:
+    """Orientation quaternions ``(N, 4)`` must have a length; the error names the first line whose has none."""
+    norms = np.linalg.norm(q, axis=1)
+    if (norms < 1e-9).any():
+        i = int(np.argmax(norms < 1e-9))
+        raise SequenceError(f"{path}:{lines[i]}: the orientation quaternion {q[i].tolist()} has zero length "
+                            f"({what}): no rotation")
+
+
 def check_increasing(t: np.ndarray, path: Path, lines: list[int], what: str) -> None:
     """Timestamps must increase strictly; the error names the first line that does not."""
     bad = np.flatnonzero(np.diff(t) <= 0)

@@ -28,10 +28,10 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from data_gen import render
 from data_gen.flights.quadrotor import Body, Controller, render_poses
 from data_gen.flights.sensors import turn_on_biases
 from data_gen.flights.simulator import STREAM_TURN_ON, all_render_poses, make_renderer, simulate
+from data_gen.sensor import sensor_rng
 from data_gen.textures import build_texture_source
 from posenet_lab.cli import reports_errors
 from posenet_lab.configs import CONF_DIR, is_number
@@ -184,7 +184,7 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
     gyro_sum, gyro_count, gyro_offset = np.zeros(3), 0, np.zeros(3)
     rest_s = min(REST_S, float(cfg.start.hover_s))  # no hover, no bias estimate
     range_every = max(1, int(round(float(cfg.imu.rate_hz) / float(cfg.range_finder.rate_hz))))
-    fps, exposure = float(cfg.camera_timing.fps), float(cfg.camera_timing.exposure_s)
+    fps, exposure = float(cfg.camera_timing.fps), plan.exposure_s  # the sensor's (sensor.exposure=auto: the light's)
     renders = int(cfg.render.renders_per_exposure)
     history = {k: [] for k in ("t", "p", "R", "p_est", "R_est", "p_ref", "v", "v_est")}
     pose_log: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, p, R) for rendering exposures
@@ -238,7 +238,9 @@ def fly_once(cfg: DictConfig, plan, renderer, measure, settings: VioSettings, us
         frame_t = next_frame / fps + exposure / 2
         if t + dt >= frame_t + exposure / 2 and measure is not None:
             times = frame_t - exposure / 2 + (np.arange(renders) + 0.5) * exposure / renders
-            image = render.to_uint8(renderer(render_poses(pose_log, times, cam_T_body)))
+            frame_rng = None if plan.sensor.is_ideal else sensor_rng([int(cfg.seed), next_frame])
+            image = plan.sensor.capture(renderer(render_poses(pose_log, times, cam_T_body)), exposure,
+                                        plan.sensor_gain, frame_rng)
             cam_R_world = cam_R_body @ R_est.T
             tick = time.perf_counter()
             if previous is not None:

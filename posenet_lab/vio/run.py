@@ -18,7 +18,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from posenet_lab.cli import reports_errors
+from posenet_lab.cli import check_writable, reports_errors
 from posenet_lab.configs import CONF_DIR, frame_selection, mapping_of
 from posenet_lab.flight.attitude import build_attitude
 from posenet_lab.flight.output import check_output_belongs_to
@@ -46,6 +46,7 @@ def vio(cfg: DictConfig) -> dict:
         check_output_belongs_to(out, sequence.source, "vio")
     except ValueError as error:
         raise VioError(str(error)) from None
+    check_writable(out, "out")  # before the filters run: a read-only folder fails here, naming it
     method_settings = dataclasses.replace(method_settings, run=run_dir, workdir=out / "work")
     visions = {name: build_vision(name, method_settings) for name in sorted(names, key=lambda n: n != "network")}
     target = camera_of({n: m for n, m in visions.items() if m is not None}, Intrinsics())

@@ -7,6 +7,7 @@ checked over their full minute from the trajectory alone (no rendering).
 from __future__ import annotations
 
 import hashlib
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -227,6 +228,12 @@ def test_imu_at_rest_reads_minus_g_along_body_down_plus_noise(tmp_path):
         ("flight=shuttle flight.yaw=velocity duration_s=10", "flight.yaw=velocity"),
         ("flight=figure8 flight.terms.0.period_s=2", "limits.max_tilt_deg"),
         ("format=uzh_fpv uzh_fpv.distortion_coeffs=[0.1]", "uzh_fpv.distortion_coeffs"),
+        ("euroc.intrinsics.fx=-159.5", "euroc.intrinsics.fx must be positive, got -159.5"),
+        ("format=uzh_fpv uzh_fpv.intrinsics=[-275,275,315,242]",
+         "uzh_fpv.intrinsics=[-275, 275, 315, 242] must start with positive focal lengths fu, fv"),
+        ("format=uzh_fpv uzh_fpv.intrinsics=[275,275,315]",
+         "uzh_fpv.intrinsics must be a list of 4 finite numbers, got [275, 275, 315]"),
+        ("duration_s=1e9", "duration_s=1e+09 would need about"),  # refused before allocating
         ("format=euroc camera=tilted45 flight=figure8", "render.max_ray_angle_deg"),
         *([("render.renderer=torch render.device=cuda", "render.device='cuda', but this torch has no usable CUDA")]
           if not torch.cuda.is_available() else []),
@@ -235,7 +242,7 @@ def test_imu_at_rest_reads_minus_g_along_body_down_plus_noise(tmp_path):
 def test_bad_settings_fail_before_any_work_naming_the_setting(tmp_path, override, setting):
     out = tmp_path / "flight"
     cfg = tiny_cfg(out, *override.split())
-    with pytest.raises(ConfigError, match=setting.replace(".", r"\.").replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ConfigError, match=re.escape(setting)):
         fly.fly(cfg)
     assert not out.exists()
 

@@ -164,6 +164,12 @@ def test_lr_scaling_follows_the_global_batch(tmp_path, tiny_data, rule, batch, w
     ("scheduler.interval=batch", "scheduler.interval='batch' must be epoch or step"),
     ("loss.weights=every", "loss.weights='every'"),
     ("data.augment=fog", "data.augment='fog' is unknown; expected one of \\['camera'\\]"),
+    ("data.augment=camera +data.augment_settings={gamma:[2.0,1.0]}",
+     r"data\.augment_settings\.gamma=\[2\.0, 1\.0\] must be \[low, high\] with low <= high, both above 0$"),
+    ("data.augment=camera +data.augment_settings={noise_std:-1}",
+     r"data\.augment_settings\.noise_std=-1 must be a number >= 0$"),
+    ("data.augment=camera +data.augment_settings={p:2}",
+     r"data\.augment_settings\.p=2 must be a number within \[0, 1\]$"),
 ])
 def test_bad_extension_settings_fail_before_any_work(tmp_path, override, message):
     cfg = make_cfg(tmp_path, tmp_path / "never_generated", *short(), *override.split())

@@ -31,6 +31,16 @@ def load_yaml(path: Path, what: str) -> dict:
     return data
 
 
+def _values(entry: dict, key: str, names: str, where: str) -> list:
+    """``entry[key]`` as a list of as many values as ``names`` lists (e.g. ``"fu, fv, pu, pv"``); any other count is
+    refused naming the file, the key and what it holds."""
+    values = entry[key]
+    count = len(names.split(","))
+    if not isinstance(values, (list, tuple)) or len(values) != count:
+        raise SequenceError(f"{where}: {key} must be a list of {count} numbers [{names}], got {values!r}")
+    return [float(v) for v in values]
+
+
 def camera_model(entry: dict, where: str) -> CameraModel:
     """A :class:`CameraModel` from Kalibr's (``intrinsics``, ``distortion_model``, ``distortion_coeffs``,
     ``resolution``) or EuRoC's (``distortion_coefficients``) keys."""
@@ -39,8 +49,8 @@ def camera_model(entry: dict, where: str) -> CameraModel:
         if model != "pinhole":
             raise SequenceError(f"{where}: camera_model {model!r} is not supported (pinhole with radtan or "
                                 "equidistant distortion)")
-        fu, fv, pu, pv = (float(v) for v in entry["intrinsics"])
-        width, height = (int(v) for v in entry["resolution"])
+        fu, fv, pu, pv = _values(entry, "intrinsics", "fu, fv, pu, pv", where)
+        width, height = (int(v) for v in _values(entry, "resolution", "width, height", where))
         name = str(entry.get("distortion_model", "none"))
         if name not in DISTORTION_NAMES:
             raise SequenceError(f"{where}: distortion_model {name!r} is unknown; expected one of "

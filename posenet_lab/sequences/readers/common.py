@@ -40,6 +40,22 @@ def check_resolution(load: Callable[[int], np.ndarray], camera: CameraModel, cal
                             f"match the images ({width}x{height})")
 
 
+def with_resolution_check(load: Callable[[int], np.ndarray], camera: CameraModel, calibration: Path | str,
+                          names: list[str]) -> Callable[[int], np.ndarray]:
+    """``load`` that refuses any frame of another size than the calibration's (naming the frame and the
+    calibration file), as :func:`check_resolution` does for the first frame when the sequence is opened."""
+
+    def load_checked(index: int) -> np.ndarray:
+        image = load(index)
+        height, width = image.shape[:2]
+        if (width, height) != (camera.width, camera.height):
+            raise SequenceError(f"{names[index]}: the image is {width}x{height}, not the resolution "
+                                f"{camera.width}x{camera.height} of the calibration {calibration}")
+        return image
+
+    return load_checked
+
+
 # How complete image files end: PNG's IEND chunk (with its CRC), JPEG's end-of-image marker.
 FILE_ENDINGS = {".png": (b"IEND\xaeB`\x82", 8), ".jpg": (b"\xff\xd9", 2), ".jpeg": (b"\xff\xd9", 2)}
 

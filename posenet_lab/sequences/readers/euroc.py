@@ -16,10 +16,10 @@ import numpy as np
 from posenet_lab.geometry.frames import NED_R_ZUP, pose_zup_to_ned, quaternion_to_rotation
 
 from ..sequence import Frames, GroundTruth, ImuSamples, RangeSamples, Sequence, SequenceError
-from ..textio import check_gaps, check_increasing, numbers, read_table
+from ..textio import check_gaps, check_increasing, check_quaternions, nanoseconds, numbers, read_table
 from . import SEQUENCE_FORMATS
 from .calibration import camera_model, euroc_sensor
-from .common import check_files_exist, check_resolution, image_loader
+from .common import check_files_exist, check_resolution, image_loader, with_resolution_check
 
 
 def mav_folder(root: Path) -> Path:
@@ -52,13 +52,14 @@ class EurocReader:
 
         list_file = cam_dir / "data.csv"
         rows, lines = read_table(list_file, 2, delimiter=",", what="image list", numeric=1)
-        t_cam = np.array([int(row[0]) for row in rows], dtype=np.int64)
+        t_cam = nanoseconds(rows, lines, list_file, "image")
         check_increasing(t_cam, list_file, lines, "image")
         paths = [cam_dir / "data" / row[1] for row in rows]
         names = [f"{list_file}:{line}" for line in lines]
         check_files_exist(paths, names)
         load = image_loader(paths, names)
         check_resolution(load, camera, cam_sensor_file)
+        load = with_resolution_check(load, camera, cam_sensor_file, names)
 
         gt_file = mav / self.ground_truth / "data.csv"
         range_file = mav / "range0" / "data.csv"
@@ -76,13 +77,13 @@ class EurocReader:
         """``range0/data.csv``: ns, distance (m) along the range finder's axis (not in EuRoC itself; rigs with a
         downward range finder, and data_gen.simulate, write it)."""
         rows, lines = read_table(path, 2, delimiter=",", what="range table")
-        t = np.array([int(row[0]) for row in rows], dtype=np.int64) * 1e-9
+        t = nanoseconds(rows, lines, path, "range") * 1e-9
         check_increasing(t, path, lines, "range")
         return RangeSamples(t, numbers(rows, 1, 2)[:, 0])
 
     def read_imu(self, path: Path) -> ImuSamples:
         rows, lines = read_table(path, 7, delimiter=",", what="IMU table")
-        t = np.array([int(row[0]) for row in rows], dtype=np.int64) * 1e-9
+        t = nanoseconds(rows, lines, path, "IMU") * 1e-9
         check_increasing(t, path, lines, "IMU")
         check_gaps(t, path, lines, self.max_imu_gap_s, "sequence_settings.max_imu_gap_s")
         values = numbers(rows, 1, 7)
@@ -90,13 +91,14 @@ class EurocReader:
 
     def read_ground_truth(self, path: Path, body_T_imu: np.ndarray) -> GroundTruth:
         rows, lines = read_table(path, 17, delimiter=",", what="ground truth")
-        t = np.array([int(row[0]) for row in rows], dtype=np.int64) * 1e-9
+        t = nanoseconds(rows, lines, path, "ground-truth") * 1e-9
         check_increasing(t, path, lines, "ground-truth")
         values = numbers(rows, 1, 17)
         body_p_imu = body_T_imu[:3, 3]
         if not np.allclose(body_p_imu, 0, atol=1e-6):
             raise SequenceError(f"{path}: the IMU sits {body_p_imu.tolist()} m from the body frame of the ground "
                                 "truth; its velocity would need the body's rate (not supported)")
+        check_quaternions(values[:, 3:7], path, lines, "ground truth")
         world_R_body = quaternion_to_rotation(values[:, 3:7])  # q_RS, w first: body -> z-up world
         position, world_R_imu = pose_zup_to_ned(values[:, 0:3], world_R_body, body_T_imu[:3, :3])
         velocity = values[:, 7:10] @ NED_R_ZUP.T

@@ -34,7 +34,7 @@ from posenet_lab.geometry.frames import FLU_R_FRD, pose_zup_to_ned, quaternion_t
 from ..sequence import Frames, GroundTruth, ImuSamples, Sequence, SequenceError
 from . import SEQUENCE_FORMATS
 from .calibration import kalibr_camera
-from .common import check_resolution, to_grey, velocity_from_positions
+from .common import check_resolution, to_grey, velocity_from_positions, with_resolution_check
 
 FRD_TO_FLU = np.eye(4)
 FRD_TO_FLU[:3, :3] = FLU_R_FRD
@@ -371,8 +371,9 @@ class RosbagReader:
 
         return Sequence(
             name=path.stem if path.is_file() else path.name, source=path, format="rosbag",
-            frames=Frames(t_cam + shift, load, names), camera=camera,
-            cam_T_imu=cam_T_imu_sensor @ FRD_TO_FLU if self.flu else cam_T_imu_sensor, timeshift_cam_imu=shift,
+            frames=Frames(t_cam + shift, with_resolution_check(load, camera, calibration, names), names),
+            camera=camera, cam_T_imu=cam_T_imu_sensor @ FRD_TO_FLU if self.flu else cam_T_imu_sensor,
+            timeshift_cam_imu=shift,
             imu_frame=IMU_FRAME_CONVENTIONS[self.imu_frame_convention],
             floor_z=-self.floor_z if self.world == "zup" else self.floor_z,
             load_imu=lambda: self.read_imu(path),

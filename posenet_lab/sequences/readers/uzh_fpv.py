@@ -15,10 +15,10 @@ import numpy as np
 from posenet_lab.geometry.frames import FLU_R_FRD, pose_zup_to_ned, quaternion_to_rotation, quaternion_xyzw_to_wxyz
 
 from ..sequence import Frames, GroundTruth, ImuSamples, Sequence, SequenceError
-from ..textio import check_gaps, check_increasing, numbers, read_table
+from ..textio import check_gaps, check_increasing, check_quaternions, numbers, read_table
 from . import SEQUENCE_FORMATS
 from .calibration import kalibr_camera
-from .common import check_files_exist, check_resolution, image_loader, velocity_from_positions
+from .common import check_files_exist, check_resolution, image_loader, with_resolution_check, velocity_from_positions
 
 FRD_TO_FLU = np.eye(4)
 FRD_TO_FLU[:3, :3] = FLU_R_FRD
@@ -63,6 +63,7 @@ class UzhFpvReader:
         check_files_exist(paths, names)
         load = image_loader(paths, names)
         check_resolution(load, camera, calibration)
+        load = with_resolution_check(load, camera, calibration, names)
 
         imu_file = root / "imu.txt"
         gt_file = root / "groundtruth.txt"
@@ -90,6 +91,7 @@ class UzhFpvReader:
         values = numbers(rows, 1, 9)
         t = values[:, 0]
         check_increasing(t, path, lines, "ground-truth")
+        check_quaternions(values[:, 4:8], path, lines, "ground truth")
         world_R_imu_zup = quaternion_to_rotation(quaternion_xyzw_to_wxyz(values[:, 4:8]))
         position, world_R_imu = pose_zup_to_ned(values[:, 1:4], world_R_imu_zup, FLU_R_FRD)
         return GroundTruth(t, position, world_R_imu, velocity_from_positions(t, position, self.velocity_window_s))
