@@ -8,6 +8,7 @@ defaults:
   - textures: embedded   # data_gen's texture sources (conf/textures/): tiles of the floor
   - imu: mems            # the IMU's noise and biases (conf/imu/): mems | ideal (no turn-on bias)
   - sensor: ideal        # the camera's sensor (conf/sensor/): ideal | mynteye_d1000 | random (drawn per flight)
+  - world: null          # a floor, light and sensor together (conf/world/): default | arena
   - _self_
 
 out: ???

@@ -3,6 +3,7 @@ defaults:
   - data_gen: paper
   - textures: embedded
   - sensor: ideal       # the camera's sensor (conf/sensor/): ideal | mynteye_d1000 | random (drawn per pair)
+  - world: null         # a floor, light and sensor together (conf/world/): default | arena
   - _self_
 
 split: train          # train | val | test: picks the preset's split size and an independent random stream

@@ -3,7 +3,7 @@
 # figures (full well, read noise, gain, response, vignetting of a 120-degree lens) are those of a typical small
 # global-shutter CMOS sensor, assumed, not the camera's datasheet. Use with a flight's camera_timing.exposure_s=0.02.
 name: mynteye_d1000
-light: 0.35               # the arena's light against the renders': a 20 ms frame is 70 % as bright as its render
+light: 0.45               # the arena's light against the renders': a 20 ms frame is 90 % as bright as its render
 exposure: fixed           # the paper's flights fixed the exposure (20 ms; 10 ms in the closed loop)
 reference_exposure_s: 0.01
 gain: 1.0

@@ -97,7 +97,7 @@ def test_a_flight_through_a_real_sensor_is_darker_and_noisier_and_keeps_its_othe
     assert all(ideal[name] == mynt[name] for name in same)  # IMU, ground truth, range, calibration: untouched
     a, b = (open_sequence(tmp_path / name) for name in ("ideal", "mynt"))
     image_ideal, image_mynt = a.frames[3].astype(float), b.frames[3].astype(float)
-    assert image_mynt.mean() / image_ideal.mean() == pytest.approx(0.7 * (1 - 0.3 / 3), rel=0.1)  # mean r^2: 1/3
+    assert image_mynt.mean() / image_ideal.mean() == pytest.approx(0.9 * (1 - 0.3 / 3), rel=0.1)  # mean r^2: 1/3
     noise = np.diff(image_mynt, axis=1).std() / np.diff(image_ideal * image_mynt.mean() / image_ideal.mean(),
                                                           axis=1).std()
     assert noise > 1.0  # shot and read noise on top of the scaled image's own texture
