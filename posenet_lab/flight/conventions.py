@@ -6,12 +6,17 @@ reader's frames, extrinsics, clock, undistortion and the project's homography al
 leaves only blur, noise and resampling (a fifth of the derotated error or less on every simulated flight); any
 convention error (a flipped axis, a wrong ``T_cam_imu``, a clock offset) leaves motion in it, unlike the
 ``oracle``, whose prediction and score come from the same ground truth and cancel every such error.
+
+Both frames are first smoothed by a Gaussian of :data:`SMOOTH_PX` pixels: sensor noise, which no warp explains,
+would otherwise set a floor under the ground-truth warp's error that a texture-poor, dim floor (``world=arena``)
+lifts above the pass line; the motion the check looks for lives at scales the smoothing keeps.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 import torch
 
@@ -21,6 +26,8 @@ from posenet_lab.geometry import homography_from_rtn, pixel_homography, warp_by_
 MOVING_T = 0.01
 # The check passes when the ground-truth warp leaves at most this share of the derotated error.
 PASS_RATIO = 0.2
+# Both frames are smoothed by a Gaussian of this standard deviation (pixels) before they are compared.
+SMOOTH_PX = 2.0
 
 
 def warp_errors(image1: np.ndarray, image2: np.ndarray, cam2_R_cam1: np.ndarray, t_cam2: np.ndarray,
@@ -29,7 +36,7 @@ def warp_errors(image1: np.ndarray, image2: np.ndarray, cam2_R_cam1: np.ndarray,
     homography and with the rotation alone, over the pixels both warps sample inside image 2 (and ``valid``).
 
     Args:
-        image1, image2: ``(H, W)`` uint8 frames in the camera ``K``.
+        image1, image2: ``(H, W)`` frames in the camera ``K``, grey levels 0..255 (uint8, or float when smoothed).
         cam2_R_cam1: ``(3, 3)``; t_cam2: ``(3,)`` distance-scaled; n_cam1: ``(3,)`` the floor's normal (world
             down) in camera 1: as :func:`~posenet_lab.geometry.homography_from_rtn`.
         K: ``(3, 3)`` pixel intrinsics.
@@ -75,6 +82,7 @@ class ConventionCheck:
 
     K: np.ndarray
     valid: np.ndarray | None = None
+    smooth_px: float = SMOOTH_PX
     full: list[float] = field(default_factory=list)
     derotated: list[float] = field(default_factory=list)
     still: int = 0
@@ -86,11 +94,19 @@ class ConventionCheck:
             self.still += 1
             return
         n_cam1 = cam_R_world1 @ np.array([0.0, 0.0, 1.0])
-        full, derotated = warp_errors(image1, image2, cam_R_world2 @ cam_R_world1.T, t_cam2, n_cam1, self.K,
-                                      self.valid)
+        image1, image2, valid = self.smoothed(image1), self.smoothed(image2), self.valid
+        if valid is not None and self.smooth_px > 0:  # a smoothed pixel near the edge of the view mixes in the dark
+            size = 2 * int(np.ceil(3 * self.smooth_px)) + 1
+            valid = cv2.erode(np.asarray(valid, np.uint8), np.ones((size, size), np.uint8)).astype(bool)
+        full, derotated = warp_errors(image1, image2, cam_R_world2 @ cam_R_world1.T, t_cam2, n_cam1, self.K, valid)
         if np.isfinite(full):
             self.full.append(full)
             self.derotated.append(derotated)
+
+    def smoothed(self, image: np.ndarray) -> np.ndarray:
+        """``image`` (``(H, W)`` uint8) smoothed by :attr:`smooth_px`, as float32 grey levels."""
+        image = np.asarray(image, np.float32)
+        return cv2.GaussianBlur(image, (0, 0), self.smooth_px) if self.smooth_px > 0 else image
 
     def result(self) -> dict:
         """``pairs`` (moving pairs checked), ``still_pairs``, the mean errors, ``ratio`` (ground-truth warp over
@@ -107,4 +123,4 @@ class ConventionCheck:
                 "passed": bool(ratio <= PASS_RATIO)}
 
 
-__all__ = ["MOVING_T", "PASS_RATIO", "ConventionCheck", "warp_errors"]
+__all__ = ["MOVING_T", "PASS_RATIO", "SMOOTH_PX", "ConventionCheck", "warp_errors"]

@@ -109,3 +109,27 @@ def test_the_sensor_presets_are_valid():
     for name in ("ideal", "mynteye_d1000", "random"):
         spec = SensorSpec.from_config(compose("generate", [f"sensor={name}"]).sensor)
         assert spec.name == name and spec.is_ideal == (name == "ideal") and spec.varies == (name == "random")
+
+
+def test_the_conventions_check_sees_through_sensor_noise(tmp_path, monkeypatch):
+    """A noisy sensor over rich textures: the conventions are right, and the check, comparing smoothed frames,
+    says so; compared pixel for pixel, the noise alone lifts the ground-truth warp's error."""
+    import functools
+
+    from data_gen import simulate
+    from posenet_lab.flight import conventions, replay
+    from posenet_lab.fly import fly as fly_eval
+
+    out = tmp_path / "sim"
+    simulate.fly(tiny_cfg(out, "flight=flight3", "sensor=mynteye_d1000", "sensor.light=0.1",
+                            "sensor.read_noise_e=30"))
+
+    def ratio(name):
+        settings = [f"sequence={out}", f"out={tmp_path / name}", "prior=truth", "plots=false",
+                    "+attitude_settings.gyro_bias=none"]
+        return fly_eval(compose("fly_eval", settings))["conventions"]
+
+    smoothed = ratio("smoothed")
+    monkeypatch.setattr(replay, "ConventionCheck", functools.partial(conventions.ConventionCheck, smooth_px=0.0))
+    raw = ratio("raw")
+    assert smoothed["passed"] is True and raw["ratio"] > 1.5 * smoothed["ratio"]
