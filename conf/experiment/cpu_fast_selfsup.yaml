@@ -7,3 +7,8 @@ defaults:
   - override /loss: photometric
 
 tags: [cpu_fast, selfsup]
+# The loss its figures and pretrained/cpu_selfsup were measured with: 4 levels, no curriculum (the default loss's
+# 5 levels and curriculum are not measured at this budget yet).
+loss:
+  levels: 4
+  fine_warmup_pairs: 0

@@ -337,9 +337,9 @@ class PhotometricLoss(Loss):
             wide as the motion; the full-resolution level's is sharper but flat far from the truth.
 
     Example:
-        >>> loss = PhotometricLoss(levels=4)      # conf/loss/photometric.yaml
+        >>> loss = PhotometricLoss(levels=5, fine_warmup_pairs=3072)      # conf/loss/photometric.yaml
         >>> loss.level_weights
-        [1.0, 1.0, 1.0, 1.0]
+        [1.0, 1.0, 1.0, 1.0, 1.0]
         >>> from posenet_lab.losses import TrainingBatch
         >>> _ = torch.manual_seed(0)
         >>> img1, img2 = torch.rand(2, 2, 1, 8, 8)

@@ -116,7 +116,7 @@ def test_census_is_zero_for_the_same_image_and_blind_to_brightness():
 
 @pytest.mark.parametrize("setting, message", [
     ("loss.levels=0", "loss.levels=0 must be between 1"),
-    ("loss.level_weights=[1,1]", r"loss.level_weights=\[1.0, 1.0\] must give 4"),
+    ("loss.level_weights=[1,1]", r"loss.level_weights=\[1.0, 1.0\] must give 5"),
     ("loss.data_term=ssd", "loss.data_term='ssd' is unknown"),
     ("loss.normalize=batch", "loss.normalize='batch' is unknown"),
     ("loss.pyramid=laplace", "loss.pyramid='laplace' is unknown"),
