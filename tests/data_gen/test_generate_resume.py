@@ -136,7 +136,8 @@ def test_an_unwritable_out_is_named(generate_cfg, tmp_path):
     """(Tests run as root, whom permissions do not stop: a path below a file is unwritable for everyone.)"""
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    with pytest.raises(store.DatasetError, match="a_file/data' cannot be written .*choose a writable out="):
+    with pytest.raises(NotADirectoryError, match="a_file/data' lies under .*a_file', which is a file, not a folder: "
+                                                 "choose another out="):
         generate(generate_cfg(out=blocker / "data"))
     assert blocker.read_text() == "not a folder"
 

@@ -12,7 +12,7 @@ from posenet_lab.registry import UnknownEntryError
 
 
 def test_texture_sources_are_the_registry():
-    assert TEXTURE_SOURCES.available() == ["embedded", "folder"]
+    assert TEXTURE_SOURCES.available() == ["embedded", "folder", "indoor"]
     assert TEXTURE_SOURCES.get("embedded") is EmbeddedTextures and TEXTURE_SOURCES.get("folder") is FolderTextures
     source = build_texture_source(compose("generate", []).textures, 0)
     assert isinstance(source, EmbeddedTextures)
@@ -23,7 +23,7 @@ def test_texture_sources_are_the_registry():
 def test_unknown_texture_source_names_the_setting_and_the_sources(tmp_path):
     cfg = compose("generate", ["textures.kind=cloud", "num_pairs=1", "progress=false", f"out={tmp_path / 'never'}"])
     with pytest.raises(UnknownEntryError, match=r"textures\.kind='cloud' is unknown; expected one of "
-                                                r"\['embedded', 'folder'\]"):
+                                                r"\['embedded', 'folder', 'indoor'\]"):
         generate(cfg)
     assert not (tmp_path / "never").exists()  # before any work
 
