@@ -96,6 +96,7 @@ class PairGenerator:
         self.renderer, self.device, self.seed = str(cfg.renderer), str(cfg.device), int(cfg.seed)
         self.textures = textures if textures is not None else build_texture_source(cfg.textures, int(cfg.seed))
         self.sensor = sensor_of(cfg)  # conf/sensor/: ideal (the render rounded), a camera, or drawn per pair
+        self.sensor_is_ideal = self.sensor.is_ideal  # then no sensor stream is drawn from
 
     def seed_key(self, index: int, attempt: int) -> np.ndarray:
         return np.array([self.seed, self.stream, index, attempt], dtype=np.int64)
@@ -130,7 +131,7 @@ class PairGenerator:
         # sensor sets the exposure, hence the blur, from the scene's light
         cameras = []
         for k, (index, attempt) in enumerate(pending):
-            camera_rng = sensor_rng(self.seed_key(index, attempt)) if not self.sensor.is_ideal else None
+            camera_rng = None if self.sensor_is_ideal else sensor_rng(self.seed_key(index, attempt))
             sensor = self.sensor.draw(camera_rng)
             exposure_s, gain = sensor.exposure_and_gain(motions[k].exposure_s)
             motions[k] = replace(motions[k], exposure_s=exposure_s)

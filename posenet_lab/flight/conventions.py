@@ -87,6 +87,14 @@ class ConventionCheck:
     derotated: list[float] = field(default_factory=list)
     still: int = 0
 
+    def __post_init__(self) -> None:
+        # the pixels whose smoothed value mixes in nothing from outside the view: computed once for the flight
+        self._valid_smoothed = self.valid
+        if self.valid is not None and self.smooth_px > 0:
+            size = 2 * int(np.ceil(3 * self.smooth_px)) + 1
+            self._valid_smoothed = cv2.erode(np.asarray(self.valid, np.uint8),
+                                             np.ones((size, size), np.uint8)).astype(bool)
+
     def add(self, image1: np.ndarray, image2: np.ndarray, cam_R_world1: np.ndarray, cam_R_world2: np.ndarray,
             t_cam2: np.ndarray) -> None:
         """One pair: its frames and the ground truth's camera orientations and translation (camera 1 -> 2)."""
@@ -94,11 +102,8 @@ class ConventionCheck:
             self.still += 1
             return
         n_cam1 = cam_R_world1 @ np.array([0.0, 0.0, 1.0])
-        image1, image2, valid = self.smoothed(image1), self.smoothed(image2), self.valid
-        if valid is not None and self.smooth_px > 0:  # a smoothed pixel near the edge of the view mixes in the dark
-            size = 2 * int(np.ceil(3 * self.smooth_px)) + 1
-            valid = cv2.erode(np.asarray(valid, np.uint8), np.ones((size, size), np.uint8)).astype(bool)
-        full, derotated = warp_errors(image1, image2, cam_R_world2 @ cam_R_world1.T, t_cam2, n_cam1, self.K, valid)
+        full, derotated = warp_errors(self.smoothed(image1), self.smoothed(image2), cam_R_world2 @ cam_R_world1.T,
+                                      t_cam2, n_cam1, self.K, self._valid_smoothed)
         if np.isfinite(full):
             self.full.append(full)
             self.derotated.append(derotated)
